@@ -1,0 +1,475 @@
+//! The tour: scan stops in every room, the shortest safe paths between them, and the
+//! timing of a differential-drive robot that turns in place and drives straight.
+
+use crate::config::MotionConfig;
+use hybridmap_geometry::{Point2, Pose2, angle_diff};
+use hybridmap_world::World;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Why no tour could be planned.
+#[derive(Debug, thiserror::Error)]
+pub enum TourError {
+    /// A scan stop (given or chosen) cannot be reached from the start.
+    #[error("room '{room}': the scan stop ({x:.2}, {y:.2}) cannot be reached from the start with a robot radius of {radius_m} m")]
+    Unreachable {
+        /// The room's name.
+        room: String,
+        /// Stop x.
+        x: f64,
+        /// Stop y.
+        y: f64,
+        /// The robot radius used.
+        radius_m: f64,
+    },
+    /// The start, or a room, has no place where the robot fits.
+    #[error("{what}: no free place for a robot of radius {radius_m} m near ({x:.2}, {y:.2})")]
+    NoRoom {
+        /// What needed the place.
+        what: String,
+        /// Where, x.
+        x: f64,
+        /// Where, y.
+        y: f64,
+        /// The robot radius used.
+        radius_m: f64,
+    },
+}
+
+/// One piece of the robot's motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Turning in place from `from` to the heading `to_theta`.
+    Turn {
+        /// Pose at the start.
+        from: Pose2,
+        /// Heading at the end, radians.
+        to_theta: f64,
+    },
+    /// Driving straight from `from` to `to`.
+    Drive {
+        /// Pose at the start (its heading points at `to`).
+        from: Pose2,
+        /// Position at the end.
+        to: Point2,
+    },
+    /// Standing still.
+    Rest {
+        /// The pose.
+        pose: Pose2,
+    },
+    /// Standing still for the 3D scan of stop `stop`.
+    Scan {
+        /// The pose.
+        pose: Pose2,
+        /// Index into [`Tour::stops`].
+        stop: usize,
+    },
+}
+
+/// A stop of the tour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TourStop {
+    /// Where the robot stands (heading as it arrived).
+    pub pose: Pose2,
+    /// The room, by id.
+    pub room: u32,
+    /// When the scan starts, seconds.
+    pub start_s: f64,
+}
+
+/// A timed tour: motions back to back from time zero.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tour {
+    /// `(start time, duration, motion)`, in order.
+    pub motions: Vec<(f64, f64, Motion)>,
+    /// The scan stops in the order visited.
+    pub stops: Vec<TourStop>,
+    /// Total duration, seconds.
+    pub duration_s: f64,
+    /// Length driven, metres.
+    pub length_m: f64,
+}
+
+impl Tour {
+    /// The true pose and the commanded speeds `(tv, rv)` at time `t_s`.
+    pub fn state_at(&self, t_s: f64, cfg: &MotionConfig) -> (Pose2, f64, f64) {
+        let i = self.motions.partition_point(|(t0, _, _)| *t0 <= t_s).saturating_sub(1);
+        let Some(&(t0, dur, motion)) = self.motions.get(i) else {
+            return (Pose2::IDENTITY, 0.0, 0.0);
+        };
+        let f = if dur > 0.0 { ((t_s - t0) / dur).clamp(0.0, 1.0) } else { 1.0 };
+        let moving = f < 1.0;
+        match motion {
+            Motion::Turn { from, to_theta } => {
+                let d = angle_diff(to_theta, from.theta);
+                let rv = if moving { cfg.turn_rate_rad_s * d.signum() } else { 0.0 };
+                (Pose2::new(from.x, from.y, from.theta + f * d), 0.0, rv)
+            }
+            Motion::Drive { from, to } => {
+                let p = from.translation() + (to - from.translation()) * f;
+                (Pose2::new(p.x, p.y, from.theta), if moving { cfg.speed_m_s } else { 0.0 }, 0.0)
+            }
+            Motion::Scan { pose, .. } | Motion::Rest { pose } => (pose, 0.0, 0.0),
+        }
+    }
+}
+
+/// A grid over the world's plan: clearance to the nearest obstacle in every cell.
+struct Grid {
+    x0: f64,
+    y0: f64,
+    res: f64,
+    w: usize,
+    h: usize,
+    clearance_m: Vec<f64>,
+}
+
+impl Grid {
+    fn build(world: &World, cfg: &MotionConfig) -> Grid {
+        let res = cfg.planning_resolution_m.max(0.01);
+        let (mut lo, mut hi) = (Point2::new(f64::INFINITY, f64::INFINITY), Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY));
+        for r in &world.rooms {
+            if let Some((a, b)) = r.polygon.bounds() {
+                lo = Point2::new(lo.x.min(a.x), lo.y.min(a.y));
+                hi = Point2::new(hi.x.max(b.x), hi.y.max(b.y));
+            }
+        }
+        let (x0, y0) = (lo.x - 0.5, lo.y - 0.5);
+        let w = (((hi.x - lo.x) + 1.0) / res).ceil() as usize;
+        let h = (((hi.y - lo.y) + 1.0) / res).ceil() as usize;
+        let mut free = vec![false; w * h];
+        for (i, f) in free.iter_mut().enumerate() {
+            let p = Point2::new(x0 + (i % w) as f64 * res + res / 2.0, y0 + (i / w) as f64 * res + res / 2.0);
+            *f = world.rooms.iter().any(|r| r.polygon.contains(&p));
+        }
+        for o in &world.obstacles {
+            if o.z_min_m >= world.floor_z_m + cfg.robot_height_m {
+                continue;
+            }
+            let Some((a, b)) = o.footprint.bounds() else { continue };
+            let c0 = (((a.x - x0) / res).floor().max(0.0) as usize).min(w);
+            let c1 = (((b.x - x0) / res).ceil().max(0.0) as usize).min(w);
+            let r0 = (((a.y - y0) / res).floor().max(0.0) as usize).min(h);
+            let r1 = (((b.y - y0) / res).ceil().max(0.0) as usize).min(h);
+            for r in r0..r1 {
+                for c in c0..c1 {
+                    let p = Point2::new(x0 + c as f64 * res + res / 2.0, y0 + r as f64 * res + res / 2.0);
+                    if o.footprint.contains(&p) {
+                        free[r * w + c] = false;
+                    }
+                }
+            }
+        }
+        let clearance_m = distance_transform(&free, w, h).into_iter().map(|d2| d2.sqrt() * res).collect();
+        Grid { x0, y0, res, w, h, clearance_m }
+    }
+
+    fn cell(&self, p: &Point2) -> Option<usize> {
+        let c = ((p.x - self.x0) / self.res).floor();
+        let r = ((p.y - self.y0) / self.res).floor();
+        (c >= 0.0 && r >= 0.0 && (c as usize) < self.w && (r as usize) < self.h).then(|| r as usize * self.w + c as usize)
+    }
+
+    fn centre(&self, i: usize) -> Point2 {
+        Point2::new(self.x0 + (i % self.w) as f64 * self.res + self.res / 2.0, self.y0 + (i / self.w) as f64 * self.res + self.res / 2.0)
+    }
+
+    /// The traversable cell nearest to `p` within `radius_m`.
+    fn nearest_traversable(&self, p: &Point2, min_clearance: f64, search_m: f64) -> Option<usize> {
+        let k = (search_m / self.res).ceil() as i64;
+        let here = self.cell(p)?;
+        let (hc, hr) = ((here % self.w) as i64, (here / self.w) as i64);
+        let mut best: Option<(f64, usize)> = None;
+        for dr in -k..=k {
+            for dc in -k..=k {
+                let (c, r) = (hc + dc, hr + dr);
+                if c < 0 || r < 0 || c as usize >= self.w || r as usize >= self.h {
+                    continue;
+                }
+                let i = r as usize * self.w + c as usize;
+                let d = (self.centre(i) - p).norm();
+                if self.clearance_m[i] >= min_clearance && d <= search_m && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, i));
+                }
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+}
+
+/// Squared Euclidean distance (in cells) from every cell to the nearest blocked one,
+/// by Felzenszwalb and Huttenlocher's separable transform.
+fn distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64> {
+    let inf = 1e20;
+    let mut g: Vec<f64> = free.iter().map(|&f| if f { inf } else { 0.0 }).collect();
+    let mut line = vec![0.0; w.max(h)];
+    let mut out = vec![0.0; w.max(h)];
+    for c in 0..w {
+        for r in 0..h {
+            line[r] = g[r * w + c];
+        }
+        dt_1d(&line[..h], &mut out[..h]);
+        for r in 0..h {
+            g[r * w + c] = out[r];
+        }
+    }
+    for r in 0..h {
+        line[..w].copy_from_slice(&g[r * w..(r + 1) * w]);
+        dt_1d(&line[..w], &mut out[..w]);
+        g[r * w..(r + 1) * w].copy_from_slice(&out[..w]);
+    }
+    g
+}
+
+/// One dimension of the squared distance transform: lower envelope of parabolas.
+fn dt_1d(f: &[f64], d: &mut [f64]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let mut v = vec![0usize; n];
+    let mut z = vec![0.0f64; n + 1];
+    let mut k = 0usize;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    let parabola = |q: usize, p: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+    for q in 1..n {
+        let mut s = parabola(q, v[k]);
+        // z[0] is minus infinity, so this stops at k = 0 at the latest.
+        while s <= z[k] {
+            k -= 1;
+            s = parabola(q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, dq) in d.iter_mut().enumerate() {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let p = v[k];
+        *dq = (q as f64 - p as f64).powi(2) + f[p];
+    }
+}
+
+#[derive(PartialEq)]
+struct Open(f64, usize);
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
+    }
+}
+
+/// Dijkstra from `start` over traversable cells, cost growing near obstacles.
+fn dijkstra(grid: &Grid, start: usize, cfg: &MotionConfig) -> (Vec<f64>, Vec<usize>) {
+    let n = grid.w * grid.h;
+    let mut cost = vec![f64::INFINITY; n];
+    let mut parent = vec![usize::MAX; n];
+    let mut heap = BinaryHeap::new();
+    cost[start] = 0.0;
+    heap.push(Open(0.0, start));
+    let want = cfg.robot_radius_m + cfg.preferred_clearance_m;
+    while let Some(Open(c, i)) = heap.pop() {
+        if c > cost[i] {
+            continue;
+        }
+        let (col, row) = ((i % grid.w) as i64, (i / grid.w) as i64);
+        for (dc, dr, len) in [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0), (1, 1, 2f64.sqrt()), (1, -1, 2f64.sqrt()), (-1, 1, 2f64.sqrt()), (-1, -1, 2f64.sqrt())] {
+            let (c2, r2) = (col + dc, row + dr);
+            if c2 < 0 || r2 < 0 || c2 as usize >= grid.w || r2 as usize >= grid.h {
+                continue;
+            }
+            let j = r2 as usize * grid.w + c2 as usize;
+            let clear = grid.clearance_m[j];
+            if clear < cfg.robot_radius_m {
+                continue;
+            }
+            let penalty = 1.0 + 4.0 * ((want - clear).max(0.0) / cfg.preferred_clearance_m.max(1e-3));
+            let nc = c + len * grid.res * penalty;
+            if nc < cost[j] {
+                cost[j] = nc;
+                parent[j] = i;
+                heap.push(Open(nc, j));
+            }
+        }
+    }
+    (cost, parent)
+}
+
+/// Shortens a grid path by straight lines that keep at least the clearance the path had.
+fn smooth(grid: &Grid, cells: &[usize], cfg: &MotionConfig) -> Vec<Point2> {
+    let pts: Vec<Point2> = cells.iter().map(|&i| grid.centre(i)).collect();
+    let want = cfg.robot_radius_m + cfg.preferred_clearance_m;
+    let mut out = vec![pts[0]];
+    let mut i = 0;
+    while i + 1 < pts.len() {
+        let mut best = i + 1;
+        let mut path_min = f64::INFINITY;
+        for j in i + 1..pts.len() {
+            path_min = path_min.min(grid.clearance_m[cells[j]]);
+            let need = want.min(path_min - 0.5 * grid.res).max(cfg.robot_radius_m);
+            let len = (pts[j] - pts[i]).norm();
+            let samples = (len / (grid.res * 0.5)).ceil().max(1.0) as usize;
+            let clear = (0..=samples).all(|k| {
+                let p = pts[i] + (pts[j] - pts[i]) * (k as f64 / samples as f64);
+                grid.cell(&p).is_some_and(|c| grid.clearance_m[c] >= need)
+            });
+            if clear {
+                best = j;
+            } else if j > best + 20 {
+                break;
+            }
+        }
+        out.push(pts[best]);
+        i = best;
+    }
+    out
+}
+
+/// Plans the tour: scan stops of every room (those the world gives, else the most open
+/// place near the room's centre), visited nearest first from the start, then back.
+pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Result<Tour, TourError> {
+    let grid = Grid::build(world, cfg);
+    let radius = cfg.robot_radius_m;
+    let mut stops: Vec<(u32, String, Point2)> = Vec::new();
+    for room in &world.rooms {
+        if room.scan_stops.is_empty() {
+            stops.push((room.id, room.name.clone(), auto_stop(&grid, room, radius)?));
+        } else {
+            stops.extend(room.scan_stops.iter().map(|p| (room.id, room.name.clone(), *p)));
+        }
+    }
+    let start_pose = world.start.unwrap_or_else(|| stops.first().map_or(Pose2::IDENTITY, |s| Pose2::new(s.2.x, s.2.y, 0.0)));
+    let no_room = |what: String, p: Point2| TourError::NoRoom { what, x: p.x, y: p.y, radius_m: radius };
+    let start_cell = grid
+        .nearest_traversable(&start_pose.translation(), radius, 0.5)
+        .ok_or_else(|| no_room("the start".into(), start_pose.translation()))?;
+    let mut stop_cells = Vec::new();
+    for (_, name, p) in &stops {
+        stop_cells.push(grid.nearest_traversable(p, radius, 0.75).ok_or_else(|| no_room(format!("room '{name}'"), *p))?);
+    }
+
+    let mut motions = Vec::new();
+    let mut t = 0.0;
+    let mut length_m = 0.0;
+    let mut pose = start_pose;
+    let mut current = start_cell;
+    let mut remaining: Vec<usize> = (0..stops.len()).collect();
+    let mut tour_stops = Vec::new();
+    let mut push = |m: Motion, dur: f64, t: &mut f64| {
+        motions.push((*t, dur, m));
+        *t += dur;
+    };
+    let drive_along = |path: &[Point2], pose: &mut Pose2, t: &mut f64, length_m: &mut f64, push: &mut dyn FnMut(Motion, f64, &mut f64)| {
+        for p in path.iter().skip(1) {
+            let d = p - pose.translation();
+            if d.norm() < 1e-6 {
+                continue;
+            }
+            let heading = d.y.atan2(d.x);
+            let turn = angle_diff(heading, pose.theta).abs();
+            if turn > 1e-6 {
+                push(Motion::Turn { from: *pose, to_theta: heading }, turn / cfg.turn_rate_rad_s, t);
+            }
+            let from = Pose2::new(pose.x, pose.y, heading);
+            push(Motion::Drive { from, to: *p }, d.norm() / cfg.speed_m_s, t);
+            *length_m += d.norm();
+            *pose = Pose2::new(p.x, p.y, heading);
+        }
+    };
+    // A short rest at the start, as a robot waits for its sensors.
+    push(Motion::Rest { pose }, 1.0, &mut t);
+    while !remaining.is_empty() {
+        let (cost, parent) = dijkstra(&grid, current, cfg);
+        let (k, &next) = remaining
+            .iter()
+            .enumerate()
+            .min_by(|a, b| cost[stop_cells[*a.1]].total_cmp(&cost[stop_cells[*b.1]]).then(a.1.cmp(b.1)))
+            .ok_or_else(|| no_room("the tour".into(), pose.translation()))?;
+        let target = stop_cells[next];
+        if !cost[target].is_finite() {
+            let (_, name, p) = &stops[next];
+            return Err(TourError::Unreachable { room: name.clone(), x: p.x, y: p.y, radius_m: radius });
+        }
+        let mut cells = vec![target];
+        while let Some(&last) = cells.last() {
+            if last == current {
+                break;
+            }
+            cells.push(parent[last]);
+        }
+        cells.reverse();
+        let mut path = smooth(&grid, &cells, cfg);
+        path[0] = pose.translation();
+        drive_along(&path, &mut pose, &mut t, &mut length_m, &mut push);
+        tour_stops.push(TourStop { pose, room: stops[next].0, start_s: t });
+        push(Motion::Scan { pose, stop: tour_stops.len() - 1 }, scan_duration_s, &mut t);
+        current = target;
+        remaining.remove(k);
+    }
+    if cfg.return_to_start && current != start_cell {
+        let (_, parent) = dijkstra(&grid, current, cfg);
+        let mut cells = vec![start_cell];
+        while let Some(&last) = cells.last() {
+            if last == current || last == usize::MAX {
+                break;
+            }
+            cells.push(parent[last]);
+        }
+        if cells.last() == Some(&current) {
+            cells.reverse();
+            let mut path = smooth(&grid, &cells, cfg);
+            path[0] = pose.translation();
+            drive_along(&path, &mut pose, &mut t, &mut length_m, &mut push);
+        }
+    }
+    // And a short rest at the end.
+    push(Motion::Rest { pose }, 1.0, &mut t);
+    Ok(Tour { motions, stops: tour_stops, duration_s: t, length_m })
+}
+
+/// The most open place of a room near its centre.
+fn auto_stop(grid: &Grid, room: &hybridmap_world::Room, radius: f64) -> Result<Point2, TourError> {
+    let centroid = room.polygon.centroid();
+    let cells: Vec<usize> = (0..grid.w * grid.h).filter(|&i| room.polygon.contains(&grid.centre(i))).collect();
+    let max_clear = cells.iter().map(|&i| grid.clearance_m[i]).fold(0.0, f64::max);
+    if max_clear < radius {
+        return Err(TourError::NoRoom { what: format!("room '{}'", room.name), x: centroid.x, y: centroid.y, radius_m: radius });
+    }
+    let good = (0.8 * max_clear).max(radius);
+    let best = cells
+        .iter()
+        .filter(|&&i| grid.clearance_m[i] >= good)
+        .min_by(|&&a, &&b| (grid.centre(a) - centroid).norm().total_cmp(&(grid.centre(b) - centroid).norm()))
+        .copied()
+        .unwrap_or(cells[0]);
+    Ok(grid.centre(best))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_transform_is_exact_on_a_line() {
+        let mut free = vec![true; 7];
+        free[0] = false;
+        let d = distance_transform(&free, 7, 1);
+        assert_eq!(d, vec![0.0, 1.0, 4.0, 9.0, 16.0, 25.0, 36.0]);
+        let mut free = vec![true; 25];
+        free[12] = false;
+        let d = distance_transform(&free, 5, 5);
+        assert_eq!(d[0], 8.0);
+        assert_eq!(d[13], 1.0);
+    }
+}

@@ -1,0 +1,32 @@
+//! Indoor worlds: what a floor of a building is made of, and its exact ground truth.
+//!
+//! A world is described in TOML ([`WorldDescription`]): rooms as polygons with floor and
+//! ceiling heights, walls as segments with doors and openings, furniture as named kinds
+//! placed in plan, and people walking along paths. [`World::build`] turns a description into
+//! planar surfaces (each with an id, a plane, a polygon and a label) and the triangles that
+//! make them, which the simulator ray casts and the truth files export.
+
+mod build;
+mod description;
+mod furniture;
+mod surface;
+mod triangulate;
+mod walls;
+
+pub use build::{Door, Furniture, Obstacle, Person, Room, Triangle, World};
+pub use description::{
+    DoorDescription, FurnitureDescription, FurnitureKind, PersonDescription, RoomDescription,
+    WallDescription, WorldDescription, WorldError,
+};
+pub use surface::{Surface, SurfaceLabel};
+
+/// The names of the worlds compiled into the binary.
+pub const EMBEDDED_WORLDS: &[&str] = &["office"];
+
+/// The TOML text of an embedded world, by name.
+pub fn embedded_world(name: &str) -> Option<&'static str> {
+    match name {
+        "office" => Some(include_str!("../worlds/office.toml")),
+        _ => None,
+    }
+}
