@@ -1,0 +1,5 @@
+//! Subcommands of the `hybridmap` binary: argument parsing, progress and printing only.
+
+pub mod demo;
+pub mod progress;
+pub mod simulate;

@@ -1,0 +1,91 @@
+//! `hybridmap simulate`: tour a world with the simulated robot and write the run directory.
+
+use super::progress::Bars;
+use anyhow::{Context, Result};
+use hybridmap::run_dir::{RunSummary, write_run};
+use hybridmap_sim::{SimConfig, SimulatedRun, simulate};
+use hybridmap_world::{EMBEDDED_WORLDS, World, embedded_world};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of `hybridmap simulate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The world: the name of an embedded world (`office`) or a world file (`.toml`).
+    #[arg(long, default_value = "office", value_name = "office|FILE.toml")]
+    pub world: String,
+    /// Seed of every random draw (sensor noise, odometry drift); same seed, same run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Let the world's people walk through the scene.
+    #[arg(long)]
+    pub people: bool,
+    /// Robot and sensor settings (TOML, the fields of `config.json`; missing ones keep their defaults).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// The run directory to write.
+    #[arg(long, value_name = "RUN_DIR")]
+    pub out: PathBuf,
+    /// Replace the run directory if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Loads an embedded world by name or a world file by path.
+pub fn load_world(spec: &str) -> Result<World> {
+    if let Some(text) = embedded_world(spec) {
+        return Ok(World::from_toml(text, spec)?);
+    }
+    let path = Path::new(spec);
+    if !path.exists() {
+        anyhow::bail!("world '{spec}' is neither an embedded world ({}) nor an existing file", EMBEDDED_WORLDS.join(", "));
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the world file {}", path.display()))?;
+    Ok(World::from_toml(&text, &path.display().to_string())?)
+}
+
+/// The simulation settings from the options.
+pub fn config(args: &Args) -> Result<SimConfig> {
+    let mut cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+        }
+        None => SimConfig::default(),
+    };
+    cfg.seed = args.seed;
+    cfg.people |= args.people;
+    Ok(cfg)
+}
+
+/// Simulates and writes the run; returns what was written and the run itself.
+pub fn simulate_to(world: &World, cfg: &SimConfig, out: &Path, force: bool) -> Result<(RunSummary, SimulatedRun, f64)> {
+    let bars = Bars::new();
+    let started = Instant::now();
+    let run = simulate(world, cfg, &bars)?;
+    bars.finish();
+    let sim_s = started.elapsed().as_secs_f64();
+    let summary = write_run(&run, world, out, force)?;
+    Ok((summary, run, sim_s))
+}
+
+/// Prints what a run holds.
+pub fn print_summary(world: &World, run: &SimulatedRun, summary: &RunSummary, sim_s: f64) {
+    let n = summary.points_per_stop.len().max(1);
+    let mean = summary.points_per_stop.iter().sum::<usize>() / n;
+    println!("world        {} ({} rooms, {} doors, {} surfaces)", world.name, world.rooms.len(), world.doors.len(), world.surfaces.len());
+    println!("tour         {:.1} m in {:.1} s, {} scan stops", run.tour.length_m, run.tour.duration_s, run.stops.len());
+    println!("planar scans {} (front and rear, {} beams each)", summary.scans, run.config.planar.beams);
+    println!("3D points    {} in all, {} per stop on average", run.point_count(), mean);
+    println!("simulated in {sim_s:.2} s");
+    println!("run written  {}", summary.dir.display());
+}
+
+/// Runs `hybridmap simulate`.
+pub fn run(args: &Args) -> Result<()> {
+    let world = load_world(&args.world)?;
+    let cfg = config(args)?;
+    let (summary, run, sim_s) = simulate_to(&world, &cfg, &args.out, args.force)?;
+    print_summary(&world, &run, &summary, sim_s);
+    Ok(())
+}

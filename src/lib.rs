@@ -1,0 +1,9 @@
+//! hybridmap: reliable 2D maps of indoor buildings from planar and 3D laser features.
+//!
+//! The library half of the `hybridmap` command: the run directory a simulated or recorded
+//! tour is stored in, and the ground-truth export. The stages themselves live in the
+//! workspace crates: `hybridmap-geometry`, `hybridmap-world`, `hybridmap-sim`,
+//! `hybridmap-formats`.
+
+pub mod run_dir;
+pub mod world_json;

@@ -1,0 +1,37 @@
+//! The `hybridmap` command: one binary, one subcommand per stage of the pipeline.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Reliable 2D maps of indoor buildings from planar and 3D laser features.
+#[derive(Parser)]
+#[command(name = "hybridmap", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate the robot touring a world; writes a run directory (CARMEN log, 3D sweeps, truth).
+    Simulate(cli::simulate::Args),
+    /// Run the pipeline on the embedded office and print a summary.
+    Demo(cli::demo::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => cli::simulate::run(&args),
+        Command::Demo(args) => cli::demo::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
