@@ -336,17 +336,27 @@ fn smooth(grid: &Grid, cells: &[usize], cfg: &MotionConfig) -> Vec<Point2> {
     out
 }
 
-/// Plans the tour: scan stops of every room (those the world gives, else the most open
-/// place near the room's centre), visited nearest first from the start, then back.
+/// Plans the tour: the world's explicit waypoints in order, or else the scan stops of every
+/// room (those the world gives, else the most open place near the room's centre), visited
+/// nearest first from the start; then back to the start.
 pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Result<Tour, TourError> {
     let grid = Grid::build(world, cfg);
     let radius = cfg.robot_radius_m;
-    let mut stops: Vec<(u32, String, Point2)> = Vec::new();
-    for room in &world.rooms {
-        if room.scan_stops.is_empty() {
-            stops.push((room.id, room.name.clone(), auto_stop(&grid, room, radius)?));
-        } else {
-            stops.extend(room.scan_stops.iter().map(|p| (room.id, room.name.clone(), *p)));
+    // (room id, room name, where, whether to scan there)
+    let mut stops: Vec<(u32, String, Point2, bool)> = Vec::new();
+    let ordered = !world.tour.is_empty();
+    if ordered {
+        for (p, scan) in &world.tour {
+            let room = world.room_at(p);
+            stops.push((room.map_or(0, |r| r.id), room.map_or_else(String::new, |r| r.name.clone()), *p, *scan));
+        }
+    } else {
+        for room in &world.rooms {
+            if room.scan_stops.is_empty() {
+                stops.push((room.id, room.name.clone(), auto_stop(&grid, room, radius)?, true));
+            } else {
+                stops.extend(room.scan_stops.iter().map(|p| (room.id, room.name.clone(), *p, true)));
+            }
         }
     }
     let start_pose = world.start.unwrap_or_else(|| stops.first().map_or(Pose2::IDENTITY, |s| Pose2::new(s.2.x, s.2.y, 0.0)));
@@ -355,7 +365,7 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
         .nearest_traversable(&start_pose.translation(), radius, 0.5)
         .ok_or_else(|| no_room("the start".into(), start_pose.translation()))?;
     let mut stop_cells = Vec::new();
-    for (_, name, p) in &stops {
+    for (_, name, p, _) in &stops {
         stop_cells.push(grid.nearest_traversable(p, radius, 0.75).ok_or_else(|| no_room(format!("room '{name}'"), *p))?);
     }
 
@@ -391,14 +401,19 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
     push(Motion::Rest { pose }, 1.0, &mut t);
     while !remaining.is_empty() {
         let (cost, parent) = dijkstra(&grid, current, cfg);
-        let (k, &next) = remaining
-            .iter()
-            .enumerate()
-            .min_by(|a, b| cost[stop_cells[*a.1]].total_cmp(&cost[stop_cells[*b.1]]).then(a.1.cmp(b.1)))
-            .ok_or_else(|| no_room("the tour".into(), pose.translation()))?;
+        // An explicit tour goes in its order; otherwise the nearest stop is next.
+        let (k, &next) = if ordered {
+            (0, &remaining[0])
+        } else {
+            remaining
+                .iter()
+                .enumerate()
+                .min_by(|a, b| cost[stop_cells[*a.1]].total_cmp(&cost[stop_cells[*b.1]]).then(a.1.cmp(b.1)))
+                .ok_or_else(|| no_room("the tour".into(), pose.translation()))?
+        };
         let target = stop_cells[next];
         if !cost[target].is_finite() {
-            let (_, name, p) = &stops[next];
+            let (_, name, p, _) = &stops[next];
             return Err(TourError::Unreachable { room: name.clone(), x: p.x, y: p.y, radius_m: radius });
         }
         let mut cells = vec![target];
@@ -412,8 +427,10 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
         let mut path = smooth(&grid, &cells, cfg);
         path[0] = pose.translation();
         drive_along(&path, &mut pose, &mut t, &mut length_m, &mut push);
-        tour_stops.push(TourStop { pose, room: stops[next].0, start_s: t });
-        push(Motion::Scan { pose, stop: tour_stops.len() - 1 }, scan_duration_s, &mut t);
+        if stops[next].3 {
+            tour_stops.push(TourStop { pose, room: stops[next].0, start_s: t });
+            push(Motion::Scan { pose, stop: tour_stops.len() - 1 }, scan_duration_s, &mut t);
+        }
         current = target;
         remaining.remove(k);
     }

@@ -128,6 +128,8 @@ pub struct World {
     pub people: Vec<Person>,
     /// Start pose given in the world file.
     pub start: Option<Pose2>,
+    /// An explicit tour from the world file: waypoints in order, and whether to scan there.
+    pub tour: Vec<(Point2, bool)>,
     /// Lowest floor, metres.
     pub floor_z_m: f64,
     /// Highest ceiling, metres.
@@ -303,7 +305,16 @@ impl World {
                 return Err(invalid("start".into(), format!("({}, {}) lies in no room", s.x, s.y)));
             }
         }
+        let mut tour = Vec::new();
+        for (i, w) in desc.tour.iter().enumerate() {
+            let p = p2(w.at);
+            if room_at(&p).is_none() {
+                return Err(invalid(format!("tour[{i}]"), format!("({}, {}) lies in no room", p.x, p.y)));
+            }
+            tour.push((p, w.scan));
+        }
         Ok(World {
+            tour,
             name: desc.name.clone(),
             rooms,
             doors,

@@ -56,6 +56,21 @@ pub struct WorldDescription {
     /// People walking through the scene (simulated only when asked for).
     #[serde(default)]
     pub people: Vec<PersonDescription>,
+    /// An explicit tour: waypoints visited in this order. When absent, the tour visits the
+    /// rooms' scan stops, nearest first.
+    #[serde(default)]
+    pub tour: Vec<WaypointDescription>,
+}
+
+/// A waypoint of an explicit tour.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointDescription {
+    /// Where, `[x, y]`.
+    pub at: [f64; 2],
+    /// Whether the robot stops here for a 3D scan.
+    #[serde(default)]
+    pub scan: bool,
 }
 
 /// A room: a simple polygon in plan with floor and ceiling heights.

@@ -16,7 +16,7 @@ mod walls;
 pub use build::{Door, Furniture, Obstacle, Person, Room, Triangle, World};
 pub use description::{
     DoorDescription, FurnitureDescription, FurnitureKind, PersonDescription, RoomDescription,
-    WallDescription, WorldDescription, WorldError,
+    WallDescription, WaypointDescription, WorldDescription, WorldError,
 };
 pub use surface::{Surface, SurfaceLabel};
 
