@@ -97,18 +97,26 @@ pub struct RunSummary {
 const HOST: &str = "hybridmap-sim";
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunDirError + '_ {
-    move |source| RunDirError::Io { path: path.to_path_buf(), source }
+    move |source| RunDirError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), RunDirError> {
-    write_atomically(path, |w| serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other))?;
+    write_atomically(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)
+    })?;
     Ok(())
 }
 
 /// Reads a JSON file into `T`, with the path, line and column in errors.
 pub fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, RunDirError> {
     let text = std::fs::read_to_string(path).map_err(io_err(path))?;
-    serde_json::from_str(&text).map_err(|source| RunDirError::Json { path: path.to_path_buf(), source })
+    serde_json::from_str(&text).map_err(|source| RunDirError::Json {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The CARMEN log of a run: laser offsets as `PARAM`s, then an `ODOM` and a laser message
@@ -127,7 +135,10 @@ pub fn carmen_log(run: &SimulatedRun) -> CarmenLog {
         ("laser_rear_laser_max_range", cfg.max_range_m),
     ];
     for (name, value) in params {
-        messages.push(Message::Param { name: name.to_string(), value: format!("{value:.6}") });
+        messages.push(Message::Param {
+            name: name.to_string(),
+            value: format!("{value:.6}"),
+        });
     }
     let fov = cfg.fov_deg.to_radians();
     for scan in &run.scans {
@@ -162,24 +173,43 @@ pub fn carmen_log(run: &SimulatedRun) -> CarmenLog {
             line: 0,
         }));
     }
-    CarmenLog { messages, warnings: Vec::new(), skipped_unknown: 0 }
+    CarmenLog {
+        messages,
+        warnings: Vec::new(),
+        skipped_unknown: 0,
+    }
 }
 
 fn stop_cloud(points: &[[f32; 3]], sweeps: &[u8], pose: &Pose2) -> PointCloud {
     let mut cloud = PointCloud::from_points(points.to_vec());
     cloud.viewpoint = pose.to_isometry3(0.0);
-    cloud.set_channel("sweep", ScalarKind::U8, sweeps.iter().map(|&s| s as f64).collect());
+    cloud.set_channel(
+        "sweep",
+        ScalarKind::U8,
+        sweeps.iter().map(|&s| s as f64).collect(),
+    );
     cloud
 }
 
 /// Writes the run directory `out` for a simulated run of `world`.
-pub fn write_run(run: &SimulatedRun, world: &World, out: &Path, force: bool) -> Result<RunSummary, RunDirError> {
+pub fn write_run(
+    run: &SimulatedRun,
+    world: &World,
+    out: &Path,
+    force: bool,
+) -> Result<RunSummary, RunDirError> {
     if out.exists() && !force {
         return Err(RunDirError::Exists(out.to_path_buf()));
     }
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).map_err(io_err(parent))?;
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
     let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
     if staging.exists() {
         std::fs::remove_dir_all(&staging).map_err(io_err(&staging))?;
@@ -189,12 +219,20 @@ pub fn write_run(run: &SimulatedRun, world: &World, out: &Path, force: bool) -> 
         return Err(e);
     }
     if out.exists() {
-        let remove = if out.is_dir() { std::fs::remove_dir_all(out) } else { std::fs::remove_file(out) };
+        let remove = if out.is_dir() {
+            std::fs::remove_dir_all(out)
+        } else {
+            std::fs::remove_file(out)
+        };
         remove.map_err(io_err(out))?;
     }
     std::fs::rename(&staging, out).map_err(io_err(out))?;
     let points_per_stop = run.stops.iter().map(|s| s.points.len()).collect();
-    Ok(RunSummary { dir: out.to_path_buf(), scans: run.scans.len(), points_per_stop })
+    Ok(RunSummary {
+        dir: out.to_path_buf(),
+        scans: run.scans.len(),
+        points_per_stop,
+    })
 }
 
 fn write_contents(run: &SimulatedRun, world: &World, dir: &Path) -> Result<(), RunDirError> {
@@ -205,20 +243,55 @@ fn write_contents(run: &SimulatedRun, world: &World, dir: &Path) -> Result<(), R
     carmen::write_log(&dir.join("log.clf"), &carmen_log(run))?;
     write_json(&dir.join("config.json"), &run.config)?;
 
-    let truth: Vec<StampedPose> = run.scans.iter().map(|s| StampedPose::from_planar(s.timestamp_s, s.true_pose)).collect();
+    let truth: Vec<StampedPose> = run
+        .scans
+        .iter()
+        .map(|s| StampedPose::from_planar(s.timestamp_s, s.true_pose))
+        .collect();
     write_tum(&dir.join("truth/trajectory.tum"), &truth)?;
     write_json(&dir.join("truth/world.json"), &WorldTruth::of(world))?;
 
-    let mut index = SweepIndex { poses: "odometry".into(), frame: "robot (base on the floor; x forward, y left, z up)".into(), stops: Vec::new() };
-    let mut truth_index = SweepIndex { poses: "truth".into(), frame: index.frame.clone(), stops: Vec::new() };
+    let mut index = SweepIndex {
+        poses: "odometry".into(),
+        frame: "robot (base on the floor; x forward, y left, z up)".into(),
+        stops: Vec::new(),
+    };
+    let mut truth_index = SweepIndex {
+        poses: "truth".into(),
+        frame: index.frame.clone(),
+        stops: Vec::new(),
+    };
     for stop in &run.stops {
         let file = format!("sweeps/{:04}.pcd", stop.index);
-        write_pcd(&dir.join(&file), &stop_cloud(&stop.points, &stop.sweeps, &stop.odom_pose), PcdEncoding::Binary)?;
+        write_pcd(
+            &dir.join(&file),
+            &stop_cloud(&stop.points, &stop.sweeps, &stop.odom_pose),
+            PcdEncoding::Binary,
+        )?;
         let mut labelled = stop_cloud(&stop.points, &stop.sweeps, &stop.true_pose);
-        labelled.set_channel("label", ScalarKind::I32, stop.surfaces.iter().map(|&s| s as f64).collect());
-        write_pcd(&dir.join("truth").join(&file), &labelled, PcdEncoding::Binary)?;
-        let entry = SweepEntry { index: stop.index, timestamp_s: stop.timestamp_s, pose: stop.odom_pose, file: file.clone(), points: stop.points.len(), room: None };
-        truth_index.stops.push(SweepEntry { pose: stop.true_pose, room: stop.room, ..entry.clone() });
+        labelled.set_channel(
+            "label",
+            ScalarKind::I32,
+            stop.surfaces.iter().map(|&s| s as f64).collect(),
+        );
+        write_pcd(
+            &dir.join("truth").join(&file),
+            &labelled,
+            PcdEncoding::Binary,
+        )?;
+        let entry = SweepEntry {
+            index: stop.index,
+            timestamp_s: stop.timestamp_s,
+            pose: stop.odom_pose,
+            file: file.clone(),
+            points: stop.points.len(),
+            room: None,
+        };
+        truth_index.stops.push(SweepEntry {
+            pose: stop.true_pose,
+            room: stop.room,
+            ..entry.clone()
+        });
         index.stops.push(entry);
     }
     write_json(&dir.join("sweeps.json"), &index)?;

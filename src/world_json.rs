@@ -102,7 +102,10 @@ impl WorldTruth {
                 .iter()
                 .map(|d| DoorTruth {
                     id: d.id,
-                    segment: [[d.segment.a.x, d.segment.a.y], [d.segment.b.x, d.segment.b.y]],
+                    segment: [
+                        [d.segment.a.x, d.segment.a.y],
+                        [d.segment.b.x, d.segment.b.y],
+                    ],
                     width_m: d.width_m,
                     height_m: d.height_m,
                     kind: if d.is_opening { "opening" } else { "door" }.into(),
@@ -119,7 +122,12 @@ impl WorldTruth {
                     kind: format!("{:?}", f.kind).to_lowercase(),
                     pose: f.world_from_furniture,
                     room: f.room,
-                    surfaces: world.surfaces.iter().filter(|s| s.furniture == Some(index)).map(|s| s.id).collect(),
+                    surfaces: world
+                        .surfaces
+                        .iter()
+                        .filter(|s| s.furniture == Some(index))
+                        .map(|s| s.id)
+                        .collect(),
                 })
                 .collect(),
         }

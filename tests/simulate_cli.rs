@@ -50,14 +50,25 @@ scan = true
 "#;
 
 fn hybridmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hybridmap")).args(args).output().expect("the binary runs")
+    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn simulate_small(dir: &Path, name: &str, seed: &str) -> std::path::PathBuf {
     let world = dir.join("two_rooms.toml");
     std::fs::write(&world, SMALL_WORLD).expect("write world");
     let out = dir.join(name);
-    let o = hybridmap(&["simulate", "--world", world.to_str().expect("utf-8"), "--seed", seed, "--out", out.to_str().expect("utf-8")]);
+    let o = hybridmap(&[
+        "simulate",
+        "--world",
+        world.to_str().expect("utf-8"),
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }
@@ -69,39 +80,61 @@ fn the_run_directory_reads_back_with_standard_readers() {
     let log = read_log(&run.join("log.clf"), ParseMode::Strict).expect("the log parses");
     let front = log.lasers().filter(|l| l.kind == LaserKind::Front).count();
     let rear = log.lasers().filter(|l| l.kind == LaserKind::Rear).count();
-    assert!(front > 50 && front.abs_diff(rear) <= 1, "{front} front, {rear} rear scans");
+    assert!(
+        front > 50 && front.abs_diff(rear) <= 1,
+        "{front} front, {rear} rear scans"
+    );
     assert_eq!(log.odometry().count(), front + rear);
     for scan in log.lasers() {
         assert_eq!(scan.ranges_m.len(), 361);
         assert!(scan.robot_pose.is_some() && scan.laser_pose.is_some());
     }
     let params = log.params();
-    assert_eq!(params.get("robot_frontlaser_offset").map(String::as_str), Some("0.280000"));
+    assert_eq!(
+        params.get("robot_frontlaser_offset").map(String::as_str),
+        Some("0.280000")
+    );
 
     let truth = read_tum(&run.join("truth/trajectory.tum")).expect("truth trajectory");
     assert_eq!(truth.len(), front + rear);
 
     let index: SweepIndex = read_json(&run.join("sweeps.json")).expect("sweeps.json");
-    let truth_index: SweepIndex = read_json(&run.join("truth/sweeps.json")).expect("truth/sweeps.json");
+    let truth_index: SweepIndex =
+        read_json(&run.join("truth/sweeps.json")).expect("truth/sweeps.json");
     assert_eq!(index.stops.len(), 2);
     for (stop, true_stop) in index.stops.iter().zip(&truth_index.stops) {
         let cloud = read_pcd(&run.join(&stop.file)).expect("sweep PCD");
         assert_eq!(cloud.len(), stop.points);
-        assert!((200_000..=240_800).contains(&cloud.len()), "{} points", cloud.len());
+        assert!(
+            (200_000..=240_800).contains(&cloud.len()),
+            "{} points",
+            cloud.len()
+        );
         let vp = cloud.viewpoint.translation.vector;
         assert!((vp.x - stop.pose.x).abs() < 1e-9 && (vp.y - stop.pose.y).abs() < 1e-9);
         let labelled = read_pcd(&run.join("truth").join(&true_stop.file)).expect("truth PCD");
         assert_eq!(labelled.points, cloud.points);
         let labels = labelled.channel("label").expect("label field");
-        assert!(labels.values.iter().all(|&l| l >= 0.0), "no people in this world");
+        assert!(
+            labels.values.iter().all(|&l| l >= 0.0),
+            "no people in this world"
+        );
         assert!(true_stop.room.is_some());
     }
     let world: serde_json::Value = read_json(&run.join("truth/world.json")).expect("world.json");
     assert_eq!(world["rooms"].as_array().map(Vec::len), Some(2));
     assert_eq!(world["doors"][0]["rooms"], serde_json::json!([1, 2]));
-    assert!(world["surfaces"].as_array().is_some_and(|s| s.iter().any(|s| s["label"] == "table")));
+    assert!(
+        world["surfaces"]
+            .as_array()
+            .is_some_and(|s| s.iter().any(|s| s["label"] == "table"))
+    );
     // Nothing but the run is left beside it.
-    let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).expect("dir").filter_map(Result::ok).map(|e| e.file_name()).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
+        .expect("dir")
+        .filter_map(Result::ok)
+        .map(|e| e.file_name())
+        .collect();
     assert_eq!(leftovers.len(), 2, "{leftovers:?}");
 }
 
@@ -111,11 +144,22 @@ fn the_same_seed_writes_the_same_files_and_another_seed_others() {
     let a = simulate_small(tmp.path(), "a", "3");
     let b = simulate_small(tmp.path(), "b", "3");
     let c = simulate_small(tmp.path(), "c", "4");
-    for file in ["log.clf", "sweeps/0000.pcd", "sweeps/0001.pcd", "truth/trajectory.tum"] {
-        let (fa, fb) = (std::fs::read(a.join(file)).expect("a"), std::fs::read(b.join(file)).expect("b"));
+    for file in [
+        "log.clf",
+        "sweeps/0000.pcd",
+        "sweeps/0001.pcd",
+        "truth/trajectory.tum",
+    ] {
+        let (fa, fb) = (
+            std::fs::read(a.join(file)).expect("a"),
+            std::fs::read(b.join(file)).expect("b"),
+        );
         assert!(fa == fb, "{file} differs between two runs of the same seed");
     }
-    assert_ne!(std::fs::read(a.join("log.clf")).expect("a"), std::fs::read(c.join("log.clf")).expect("c"));
+    assert_ne!(
+        std::fs::read(a.join("log.clf")).expect("a"),
+        std::fs::read(c.join("log.clf")).expect("c")
+    );
 }
 
 #[test]
@@ -123,7 +167,13 @@ fn an_existing_run_is_kept_unless_forced() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let run = simulate_small(tmp.path(), "run", "1");
     let world = tmp.path().join("two_rooms.toml");
-    let args = ["simulate", "--world", world.to_str().expect("utf-8"), "--out", run.to_str().expect("utf-8")];
+    let args = [
+        "simulate",
+        "--world",
+        world.to_str().expect("utf-8"),
+        "--out",
+        run.to_str().expect("utf-8"),
+    ];
     let o = hybridmap(&args);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("already exists"));
@@ -135,20 +185,49 @@ fn an_existing_run_is_kept_unless_forced() {
 fn bad_worlds_fail_with_the_file_and_the_place_named() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let bad = tmp.path().join("bad.toml");
-    std::fs::write(&bad, SMALL_WORLD.replace("[[doors]]\ncenter = [4.0, 1.5]", "[[doors]]\ncenter = [4.0, 1.5")).expect("write");
+    std::fs::write(
+        &bad,
+        SMALL_WORLD.replace(
+            "[[doors]]\ncenter = [4.0, 1.5]",
+            "[[doors]]\ncenter = [4.0, 1.5",
+        ),
+    )
+    .expect("write");
     let out = tmp.path().join("never");
-    let o = hybridmap(&["simulate", "--world", bad.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+    let o = hybridmap(&[
+        "simulate",
+        "--world",
+        bad.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("bad.toml") && err.contains("line"), "{err}");
     assert!(!out.exists());
 
-    std::fs::write(&bad, SMALL_WORLD.replace("center = [4.0, 1.5]", "center = [2.0, 1.5]")).expect("write");
-    let o = hybridmap(&["simulate", "--world", bad.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+    std::fs::write(
+        &bad,
+        SMALL_WORLD.replace("center = [4.0, 1.5]", "center = [2.0, 1.5]"),
+    )
+    .expect("write");
+    let o = hybridmap(&[
+        "simulate",
+        "--world",
+        bad.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("doors[0]"), "{err}");
 
-    let o = hybridmap(&["simulate", "--world", "atlantis", "--out", out.to_str().expect("utf-8")]);
+    let o = hybridmap(&[
+        "simulate",
+        "--world",
+        "atlantis",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("office"));
     assert!(!out.exists());
 }
@@ -157,7 +236,9 @@ fn bad_worlds_fail_with_the_file_and_the_place_named() {
 fn help_explains_every_option() {
     let o = hybridmap(&["simulate", "--help"]);
     let text = String::from_utf8_lossy(&o.stdout);
-    for option in ["--world", "--seed", "--people", "--config", "--out", "--force"] {
+    for option in [
+        "--world", "--seed", "--people", "--config", "--out", "--force",
+    ] {
         assert!(text.contains(option), "{option} missing from:\n{text}");
     }
 }

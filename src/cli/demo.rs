@@ -19,9 +19,13 @@ pub struct Args {
 
 /// Runs `hybridmap demo`: simulates the office tour into `DIR/run` and prints a summary.
 pub fn run(args: &Args) -> Result<()> {
-    let text = embedded_world("office").ok_or_else(|| anyhow::anyhow!("the office world is not embedded"))?;
+    let text = embedded_world("office")
+        .ok_or_else(|| anyhow::anyhow!("the office world is not embedded"))?;
     let world = World::from_toml(text, "office")?;
-    let cfg = SimConfig { seed: args.seed, ..SimConfig::default() };
+    let cfg = SimConfig {
+        seed: args.seed,
+        ..SimConfig::default()
+    };
     let (summary, run, sim_s) = simulate_to(&world, &cfg, &args.out.join("run"), true)?;
     print_summary(&world, &run, &summary, sim_s);
     Ok(())

@@ -11,7 +11,9 @@ pub struct Bars {
 impl Bars {
     /// No bar yet; one appears with the first stage.
     pub fn new() -> Self {
-        Bars { bar: Mutex::new(None) }
+        Bars {
+            bar: Mutex::new(None),
+        }
     }
 
     /// Removes the current bar.
@@ -31,7 +33,9 @@ impl hybridmap_sim::Progress for Bars {
             b.finish_and_clear();
         }
         let b = ProgressBar::new(total);
-        if let Ok(style) = ProgressStyle::with_template("{msg:>14} [{bar:40}] {pos}/{len} {elapsed}") {
+        if let Ok(style) =
+            ProgressStyle::with_template("{msg:>14} [{bar:40}] {pos}/{len} {elapsed}")
+        {
             b.set_style(style.progress_chars("=> "));
         }
         b.set_message(name.to_string());

@@ -38,9 +38,13 @@ pub fn load_world(spec: &str) -> Result<World> {
     }
     let path = Path::new(spec);
     if !path.exists() {
-        anyhow::bail!("world '{spec}' is neither an embedded world ({}) nor an existing file", EMBEDDED_WORLDS.join(", "));
+        anyhow::bail!(
+            "world '{spec}' is neither an embedded world ({}) nor an existing file",
+            EMBEDDED_WORLDS.join(", ")
+        );
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the world file {}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the world file {}", path.display()))?;
     Ok(World::from_toml(&text, &path.display().to_string())?)
 }
 
@@ -48,7 +52,8 @@ pub fn load_world(spec: &str) -> Result<World> {
 pub fn config(args: &Args) -> Result<SimConfig> {
     let mut cfg = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
         }
         None => SimConfig::default(),
@@ -59,7 +64,12 @@ pub fn config(args: &Args) -> Result<SimConfig> {
 }
 
 /// Simulates and writes the run; returns what was written and the run itself.
-pub fn simulate_to(world: &World, cfg: &SimConfig, out: &Path, force: bool) -> Result<(RunSummary, SimulatedRun, f64)> {
+pub fn simulate_to(
+    world: &World,
+    cfg: &SimConfig,
+    out: &Path,
+    force: bool,
+) -> Result<(RunSummary, SimulatedRun, f64)> {
     let bars = Bars::new();
     let started = Instant::now();
     let run = simulate(world, cfg, &bars)?;
@@ -73,10 +83,28 @@ pub fn simulate_to(world: &World, cfg: &SimConfig, out: &Path, force: bool) -> R
 pub fn print_summary(world: &World, run: &SimulatedRun, summary: &RunSummary, sim_s: f64) {
     let n = summary.points_per_stop.len().max(1);
     let mean = summary.points_per_stop.iter().sum::<usize>() / n;
-    println!("world        {} ({} rooms, {} doors, {} surfaces)", world.name, world.rooms.len(), world.doors.len(), world.surfaces.len());
-    println!("tour         {:.1} m in {:.1} s, {} scan stops", run.tour.length_m, run.tour.duration_s, run.stops.len());
-    println!("planar scans {} (front and rear, {} beams each)", summary.scans, run.config.planar.beams);
-    println!("3D points    {} in all, {} per stop on average", run.point_count(), mean);
+    println!(
+        "world        {} ({} rooms, {} doors, {} surfaces)",
+        world.name,
+        world.rooms.len(),
+        world.doors.len(),
+        world.surfaces.len()
+    );
+    println!(
+        "tour         {:.1} m in {:.1} s, {} scan stops",
+        run.tour.length_m,
+        run.tour.duration_s,
+        run.stops.len()
+    );
+    println!(
+        "planar scans {} (front and rear, {} beams each)",
+        summary.scans, run.config.planar.beams
+    );
+    println!(
+        "3D points    {} in all, {} per stop on average",
+        run.point_count(),
+        mean
+    );
     println!("simulated in {sim_s:.2} s");
     println!("run written  {}", summary.dir.display());
 }

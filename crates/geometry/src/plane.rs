@@ -15,7 +15,10 @@ impl Plane {
     /// Returns `None` for a zero normal.
     pub fn from_point_normal(point: &Point3, normal: &Vector3) -> Option<Plane> {
         let n = normal.try_normalize(1e-12)?;
-        Some(Plane { normal: n, d: n.dot(&point.coords) })
+        Some(Plane {
+            normal: n,
+            d: n.dot(&point.coords),
+        })
     }
 
     /// The plane through three points, oriented by the right-hand rule `(b - a) x (c - a)`;
@@ -55,6 +58,13 @@ mod tests {
         assert!((p.normal - Vector3::z()).norm() < 1e-12);
         assert!((p.d - 1.0).abs() < 1e-12);
         assert!((p.signed_distance(&Point3::new(3.0, 4.0, 3.0)) - 2.0).abs() < 1e-12);
-        assert!(Plane::from_points(&Point3::origin(), &Point3::new(1.0, 0.0, 0.0), &Point3::new(2.0, 0.0, 0.0)).is_none());
+        assert!(
+            Plane::from_points(
+                &Point3::origin(),
+                &Point3::new(1.0, 0.0, 0.0),
+                &Point3::new(2.0, 0.0, 0.0)
+            )
+            .is_none()
+        );
     }
 }

@@ -50,7 +50,10 @@ impl Polygon2 {
             return Point2::origin();
         }
         if a.abs() < 1e-12 {
-            let sum = self.vertices.iter().fold(crate::Vector2::zeros(), |s, p| s + p.coords);
+            let sum = self
+                .vertices
+                .iter()
+                .fold(crate::Vector2::zeros(), |s, p| s + p.coords);
             return Point2::from(sum / n as f64);
         }
         let (mut cx, mut cy) = (0.0, 0.0);
@@ -89,14 +92,19 @@ impl Polygon2 {
 
     /// The distance from `p` to the boundary.
     pub fn boundary_distance(&self, p: &Point2) -> f64 {
-        self.edges().map(|e| e.distance_to_point(p)).fold(f64::INFINITY, f64::min)
+        self.edges()
+            .map(|e| e.distance_to_point(p))
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Axis-aligned bounds `(min, max)`; `None` for an empty polygon.
     pub fn bounds(&self) -> Option<(Point2, Point2)> {
         let first = *self.vertices.first()?;
         Some(self.vertices.iter().fold((first, first), |(lo, hi), p| {
-            (Point2::new(lo.x.min(p.x), lo.y.min(p.y)), Point2::new(hi.x.max(p.x), hi.y.max(p.y)))
+            (
+                Point2::new(lo.x.min(p.x), lo.y.min(p.y)),
+                Point2::new(hi.x.max(p.x), hi.y.max(p.y)),
+            )
         }))
     }
 }

@@ -19,17 +19,29 @@ pub struct Pose2 {
 
 impl Pose2 {
     /// The identity transform.
-    pub const IDENTITY: Pose2 = Pose2 { x: 0.0, y: 0.0, theta: 0.0 };
+    pub const IDENTITY: Pose2 = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    };
 
     /// A pose from its translation and heading (normalized).
     pub fn new(x: f64, y: f64, theta: f64) -> Self {
-        Pose2 { x, y, theta: normalize_angle(theta) }
+        Pose2 {
+            x,
+            y,
+            theta: normalize_angle(theta),
+        }
     }
 
     /// The inverse transform: `b_from_a` for `a_from_b`.
     pub fn inverse(&self) -> Pose2 {
         let (s, c) = self.theta.sin_cos();
-        Pose2::new(-c * self.x - s * self.y, s * self.x - c * self.y, -self.theta)
+        Pose2::new(
+            -c * self.x - s * self.y,
+            s * self.x - c * self.y,
+            -self.theta,
+        )
     }
 
     /// Maps a point of the child frame into the parent frame.
@@ -93,7 +105,9 @@ mod tests {
     }
 
     fn close(a: &Pose2, b: &Pose2) -> bool {
-        (a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9 && angle_diff(a.theta, b.theta).abs() < 1e-9
+        (a.x - b.x).abs() < 1e-9
+            && (a.y - b.y).abs() < 1e-9
+            && angle_diff(a.theta, b.theta).abs() < 1e-9
     }
 
     proptest! {

@@ -23,7 +23,9 @@ impl Segment2 {
 
     /// Unit direction from `a` to `b` (zero for a degenerate segment).
     pub fn direction(&self) -> Vector2 {
-        (self.b - self.a).try_normalize(1e-12).unwrap_or_else(Vector2::zeros)
+        (self.b - self.a)
+            .try_normalize(1e-12)
+            .unwrap_or_else(Vector2::zeros)
     }
 
     /// The midpoint.
@@ -72,6 +74,9 @@ mod tests {
         assert!((s.distance_to_point(&Point2::new(3.0, 0.0)) - 1.0).abs() < 1e-12);
         let hit = s.ray_intersection(&Point2::new(1.0, 2.0), &Vector2::new(0.0, -1.0));
         assert!((hit.expect("hits") - 2.0).abs() < 1e-12);
-        assert!(s.ray_intersection(&Point2::new(1.0, 2.0), &Vector2::new(0.0, 1.0)).is_none());
+        assert!(
+            s.ray_intersection(&Point2::new(1.0, 2.0), &Vector2::new(0.0, 1.0))
+                .is_none()
+        );
     }
 }

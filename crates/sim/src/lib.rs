@@ -20,7 +20,9 @@ mod rotating_scanner;
 mod simulate;
 mod tour;
 
-pub use config::{MotionConfig, OdometryNoise, PlanarScannerConfig, RotatingScannerConfig, SimConfig};
+pub use config::{
+    MotionConfig, OdometryNoise, PlanarScannerConfig, RotatingScannerConfig, SimConfig,
+};
 pub use odometry::Odometer;
 pub use planar_scanner::{LaserSide, PlanarScan};
 pub use raycast::{Hit, RayCaster};

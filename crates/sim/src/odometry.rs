@@ -26,8 +26,8 @@ impl Odometer {
         let trans = true_delta.x.hypot(true_delta.y);
         let rot = true_delta.theta;
         let mut normal = || -> f64 { StandardNormal.sample(rng) };
-        let measured_trans =
-            trans * (1.0 + n.translation_scale_error) + n.translation_noise_m_per_sqrt_m * trans.sqrt() * normal();
+        let measured_trans = trans * (1.0 + n.translation_scale_error)
+            + n.translation_noise_m_per_sqrt_m * trans.sqrt() * normal();
         let rot_noise_var = (n.rotation_noise_deg_per_sqrt_m.to_radians().powi(2) * trans)
             + (n.rotation_noise_deg_per_sqrt_rad.to_radians().powi(2) * rot.abs());
         let measured_rot = rot * (1.0 + n.rotation_scale_error)

@@ -22,15 +22,42 @@ fn body(person: &Person, t_s: f64, floor_z_m: f64) -> [Cylinder; 4] {
     let swing = heading * (0.15 * (t_s * person.speed_m_s * std::f64::consts::PI / 0.7).sin());
     let z = floor_z_m;
     [
-        Cylinder { centre: p + side + swing, radius_m: 0.07, z0: z, z1: z + 0.85 },
-        Cylinder { centre: p - side - swing, radius_m: 0.07, z0: z, z1: z + 0.85 },
-        Cylinder { centre: p, radius_m: 0.2, z0: z + 0.85, z1: z + 1.5 },
-        Cylinder { centre: p, radius_m: 0.11, z0: z + 1.5, z1: z + 1.75 },
+        Cylinder {
+            centre: p + side + swing,
+            radius_m: 0.07,
+            z0: z,
+            z1: z + 0.85,
+        },
+        Cylinder {
+            centre: p - side - swing,
+            radius_m: 0.07,
+            z0: z,
+            z1: z + 0.85,
+        },
+        Cylinder {
+            centre: p,
+            radius_m: 0.2,
+            z0: z + 0.85,
+            z1: z + 1.5,
+        },
+        Cylinder {
+            centre: p,
+            radius_m: 0.11,
+            z0: z + 1.5,
+            z1: z + 1.75,
+        },
     ]
 }
 
 /// Distance along the unit ray to the nearest person at time `t_s`, if closer than `max_m`.
-pub fn cast(people: &[Person], t_s: f64, floor_z_m: f64, origin: &Point3, dir: &Vector3, max_m: f64) -> Option<f64> {
+pub fn cast(
+    people: &[Person],
+    t_s: f64,
+    floor_z_m: f64,
+    origin: &Point3,
+    dir: &Vector3,
+    max_m: f64,
+) -> Option<f64> {
     let mut best: Option<f64> = None;
     for person in people {
         for c in body(person, t_s, floor_z_m) {
@@ -70,10 +97,35 @@ mod tests {
 
     #[test]
     fn a_scanner_sees_the_legs_low_and_the_torso_high() {
-        let person = Person { path: vec![Point2::new(3.0, -1.0), Point2::new(3.0, 1.0)], speed_m_s: 1.0, phase_s: 1.0 };
-        let low = cast(std::slice::from_ref(&person), 0.0, 0.0, &Point3::new(0.0, 0.0, 0.1), &Vector3::x(), 30.0);
-        let high = cast(std::slice::from_ref(&person), 0.0, 0.0, &Point3::new(0.0, 0.0, 1.2), &Vector3::x(), 30.0);
-        let over = cast(std::slice::from_ref(&person), 0.0, 0.0, &Point3::new(0.0, 0.0, 2.0), &Vector3::x(), 30.0);
+        let person = Person {
+            path: vec![Point2::new(3.0, -1.0), Point2::new(3.0, 1.0)],
+            speed_m_s: 1.0,
+            phase_s: 1.0,
+        };
+        let low = cast(
+            std::slice::from_ref(&person),
+            0.0,
+            0.0,
+            &Point3::new(0.0, 0.0, 0.1),
+            &Vector3::x(),
+            30.0,
+        );
+        let high = cast(
+            std::slice::from_ref(&person),
+            0.0,
+            0.0,
+            &Point3::new(0.0, 0.0, 1.2),
+            &Vector3::x(),
+            30.0,
+        );
+        let over = cast(
+            std::slice::from_ref(&person),
+            0.0,
+            0.0,
+            &Point3::new(0.0, 0.0, 2.0),
+            &Vector3::x(),
+            30.0,
+        );
         let t_high = high.expect("torso");
         assert!((t_high - 2.8).abs() < 0.05, "{t_high}");
         let t_low = low.expect("a leg");

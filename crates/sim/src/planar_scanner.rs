@@ -66,7 +66,11 @@ pub fn scan(
     rng: &mut impl Rng,
 ) -> (Vec<f32>, Vec<Option<u32>>) {
     let world_from_laser = *world_from_robot * *robot_from_laser;
-    let origin = Point3::new(world_from_laser.x, world_from_laser.y, floor_z_m + cfg.height_m);
+    let origin = Point3::new(
+        world_from_laser.x,
+        world_from_laser.y,
+        floor_z_m + cfg.height_m,
+    );
     let n = cfg.beams.max(1);
     let fov = cfg.fov_deg.to_radians();
     let step = if n > 1 { fov / (n - 1) as f64 } else { 0.0 };
@@ -77,7 +81,14 @@ pub fn scan(
         let a = world_from_laser.theta - fov / 2.0 + i as f64 * step;
         let dir = Vector3::new(a.cos(), a.sin(), 0.0);
         let hit = caster.cast(&origin, &dir, cfg.max_range_m);
-        let person = people::cast(people_now, t_s, floor_z_m, &origin, &dir, hit.map_or(cfg.max_range_m, |h| h.range_m));
+        let person = people::cast(
+            people_now,
+            t_s,
+            floor_z_m,
+            &origin,
+            &dir,
+            hit.map_or(cfg.max_range_m, |h| h.range_m),
+        );
         // Draw the same number of variates for every beam so that streams stay aligned.
         let (u, e) = (rng.random::<f64>(), noise.map_or(0.0, |d| d.sample(rng)));
         let (range, surface) = match (person, hit) {

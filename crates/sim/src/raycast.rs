@@ -4,6 +4,9 @@
 //! stored flat (children of a node side by side), and traversed near child first. Geometry
 //! is held in `f32`: at indoor ranges that is micrometre precision, far below sensor noise.
 
+// Loops over the three axes index several arrays at once; indices read clearer than zips.
+#![allow(clippy::needless_range_loop)]
+
 use hybridmap_geometry::{Point3, Vector3};
 use hybridmap_world::Triangle;
 
@@ -25,7 +28,10 @@ struct Aabb {
 }
 
 impl Aabb {
-    const EMPTY: Aabb = Aabb { min: [f32::INFINITY; 3], max: [f32::NEG_INFINITY; 3] };
+    const EMPTY: Aabb = Aabb {
+        min: [f32::INFINITY; 3],
+        max: [f32::NEG_INFINITY; 3],
+    };
 
     fn grow(&mut self, p: &[f32; 3]) {
         for k in 0..3 {
@@ -40,7 +46,11 @@ impl Aabb {
     }
 
     fn half_area(&self) -> f32 {
-        let d = [self.max[0] - self.min[0], self.max[1] - self.min[1], self.max[2] - self.min[2]];
+        let d = [
+            self.max[0] - self.min[0],
+            self.max[1] - self.min[1],
+            self.max[2] - self.min[2],
+        ];
         if d[0] < 0.0 {
             return 0.0;
         }
@@ -104,7 +114,11 @@ fn sub(a: &[f32; 3], b: &[f32; 3]) -> [f32; 3] {
 }
 
 fn cross(a: &[f32; 3], b: &[f32; 3]) -> [f32; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
@@ -114,9 +128,14 @@ fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
 impl RayCaster {
     /// Builds the hierarchy over the given triangles.
     pub fn new(input: &[Triangle]) -> RayCaster {
-        let verts: Vec<[[f32; 3]; 3]> = input.iter().map(|t| t.vertices.map(|v| f32x3(&v))).collect();
-        let centroids: Vec<[f32; 3]> =
-            verts.iter().map(|v| [0, 1, 2].map(|k| (v[0][k] + v[1][k] + v[2][k]) / 3.0)).collect();
+        let verts: Vec<[[f32; 3]; 3]> = input
+            .iter()
+            .map(|t| t.vertices.map(|v| f32x3(&v)))
+            .collect();
+        let centroids: Vec<[f32; 3]> = verts
+            .iter()
+            .map(|v| [0, 1, 2].map(|k| (v[0][k] + v[1][k] + v[2][k]) / 3.0))
+            .collect();
         let bounds: Vec<Aabb> = verts
             .iter()
             .map(|v| {
@@ -126,7 +145,11 @@ impl RayCaster {
             })
             .collect();
         let mut order: Vec<u32> = (0..input.len() as u32).collect();
-        let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: input.len() as u32 }];
+        let mut nodes = vec![Node {
+            bounds: Aabb::EMPTY,
+            first: 0,
+            count: input.len() as u32,
+        }];
         let mut stack = vec![0usize];
         while let Some(ni) = stack.pop() {
             let (first, count) = (nodes[ni].first as usize, nodes[ni].count as usize);
@@ -141,12 +164,26 @@ impl RayCaster {
             if count <= LEAF_SIZE {
                 continue;
             }
-            let Some((axis, split)) = best_split(items, &centroids, &bounds, &cb) else { continue };
+            let Some((axis, split)) = best_split(items, &centroids, &bounds, &cb) else {
+                continue;
+            };
             let mid = partition(items, |&i| centroids[i as usize][axis] < split);
-            let mid = if mid == 0 || mid == count { count / 2 } else { mid };
+            let mid = if mid == 0 || mid == count {
+                count / 2
+            } else {
+                mid
+            };
             let left = nodes.len() as u32;
-            nodes.push(Node { bounds: Aabb::EMPTY, first: first as u32, count: mid as u32 });
-            nodes.push(Node { bounds: Aabb::EMPTY, first: (first + mid) as u32, count: (count - mid) as u32 });
+            nodes.push(Node {
+                bounds: Aabb::EMPTY,
+                first: first as u32,
+                count: mid as u32,
+            });
+            nodes.push(Node {
+                bounds: Aabb::EMPTY,
+                first: (first + mid) as u32,
+                count: (count - mid) as u32,
+            });
             nodes[ni].first = left;
             nodes[ni].count = 0;
             stack.push(left as usize);
@@ -164,7 +201,12 @@ impl RayCaster {
             surfaces.push(input[i as usize].surface);
             normals.push([n[0] / len, n[1] / len, n[2] / len]);
         }
-        RayCaster { nodes, triangles, surfaces, normals }
+        RayCaster {
+            nodes,
+            triangles,
+            surfaces,
+            normals,
+        }
     }
 
     /// The first hit of the ray `origin + t * direction`, `0 < t <= max_range_m`.
@@ -261,7 +303,12 @@ fn intersect(tri: &PreparedTriangle, o: &[f32; 3], d: &[f32; 3], t_max: f32) -> 
 }
 
 /// Chooses a split axis and position by the surface area heuristic over binned centroids.
-fn best_split(items: &[u32], centroids: &[[f32; 3]], bounds: &[Aabb], cb: &Aabb) -> Option<(usize, f32)> {
+fn best_split(
+    items: &[u32],
+    centroids: &[[f32; 3]],
+    bounds: &[Aabb],
+    cb: &Aabb,
+) -> Option<(usize, f32)> {
     let mut best: Option<(f32, usize, f32)> = None;
     for axis in 0..3 {
         let (lo, hi) = (cb.min[axis], cb.max[axis]);
@@ -317,9 +364,22 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         (0..n)
             .map(|i| {
-                let c = Point3::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
-                let mut v = || c + Vector3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5));
-                Triangle { vertices: [v(), v(), v()], surface: i as u32 }
+                let c = Point3::new(
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                );
+                let mut v = || {
+                    c + Vector3::new(
+                        rng.random_range(-0.5..0.5),
+                        rng.random_range(-0.5..0.5),
+                        rng.random_range(-0.5..0.5),
+                    )
+                };
+                Triangle {
+                    vertices: [v(), v(), v()],
+                    surface: i as u32,
+                }
             })
             .collect()
     }
@@ -331,13 +391,26 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         let mut hits = 0;
         for _ in 0..2000 {
-            let o = Point3::new(rng.random_range(-6.0..6.0), rng.random_range(-6.0..6.0), rng.random_range(-6.0..6.0));
-            let d = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)).normalize();
+            let o = Point3::new(
+                rng.random_range(-6.0..6.0),
+                rng.random_range(-6.0..6.0),
+                rng.random_range(-6.0..6.0),
+            );
+            let d = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
             let fast = caster.cast(&o, &d, 100.0);
             let mut slow: Option<(f32, u32)> = None;
             for t in &soup {
                 let v = t.vertices.map(|p| f32x3(&p));
-                let pt = PreparedTriangle { v0: v[0], e1: sub(&v[1], &v[0]), e2: sub(&v[2], &v[0]) };
+                let pt = PreparedTriangle {
+                    v0: v[0],
+                    e1: sub(&v[1], &v[0]),
+                    e2: sub(&v[2], &v[0]),
+                };
                 let dd = [d.x as f32, d.y as f32, d.z as f32];
                 if let Some(h) = intersect(&pt, &f32x3(&o), &dd, slow.map_or(100.0, |s| s.0)) {
                     slow = Some((h, t.surface));
@@ -358,15 +431,35 @@ mod tests {
     #[test]
     fn axis_aligned_rays_hit_an_axis_aligned_quad() {
         let quad = [
-            Triangle { vertices: [Point3::new(2.0, -1.0, -1.0), Point3::new(2.0, 1.0, -1.0), Point3::new(2.0, 1.0, 1.0)], surface: 7 },
-            Triangle { vertices: [Point3::new(2.0, -1.0, -1.0), Point3::new(2.0, 1.0, 1.0), Point3::new(2.0, -1.0, 1.0)], surface: 7 },
+            Triangle {
+                vertices: [
+                    Point3::new(2.0, -1.0, -1.0),
+                    Point3::new(2.0, 1.0, -1.0),
+                    Point3::new(2.0, 1.0, 1.0),
+                ],
+                surface: 7,
+            },
+            Triangle {
+                vertices: [
+                    Point3::new(2.0, -1.0, -1.0),
+                    Point3::new(2.0, 1.0, 1.0),
+                    Point3::new(2.0, -1.0, 1.0),
+                ],
+                surface: 7,
+            },
         ];
         let caster = RayCaster::new(&quad);
-        let hit = caster.cast(&Point3::origin(), &Vector3::x(), 10.0).expect("hit");
+        let hit = caster
+            .cast(&Point3::origin(), &Vector3::x(), 10.0)
+            .expect("hit");
         assert!((hit.range_m - 2.0).abs() < 1e-6);
         assert_eq!(hit.surface, 7);
         assert!((hit.normal.x.abs() - 1.0).abs() < 1e-6);
         assert!(caster.cast(&Point3::origin(), &Vector3::x(), 1.5).is_none());
-        assert!(caster.cast(&Point3::origin(), &-Vector3::x(), 10.0).is_none());
+        assert!(
+            caster
+                .cast(&Point3::origin(), &-Vector3::x(), 10.0)
+                .is_none()
+        );
     }
 }

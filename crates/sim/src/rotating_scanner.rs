@@ -58,15 +58,26 @@ pub fn scan_stop(
     let mount = Point3::new(cfg.mount_m[0], cfg.mount_m[1], cfg.mount_m[2]);
     let origin_world = robot3 * mount;
     let noise = Normal::new(0.0, cfg.range_noise_m.max(0.0)).ok();
-    let lerp = |a: f64, b: f64, i: usize, n: usize| if n > 1 { a + (b - a) * i as f64 / (n - 1) as f64 } else { (a + b) / 2.0 };
+    let lerp = |a: f64, b: f64, i: usize, n: usize| {
+        if n > 1 {
+            a + (b - a) * i as f64 / (n - 1) as f64
+        } else {
+            (a + b) / 2.0
+        }
+    };
 
     let fans: Vec<(Vec<[f32; 3]>, Vec<i32>, u8)> = (0..sweeps * steps)
         .into_par_iter()
         .map(|fan| {
             let (sweep, step) = (fan / steps, fan % steps);
-            let mut rng = rng::stream(seed, rng::ROTATING, ((stop_index as u64) << 32) | fan as u64);
+            let mut rng = rng::stream(
+                seed,
+                rng::ROTATING,
+                ((stop_index as u64) << 32) | fan as u64,
+            );
             let heading = sweep as f64 * std::f64::consts::TAU / sweeps as f64;
-            let azimuth = heading + lerp(cfg.pan_start_deg, cfg.pan_end_deg, step, steps).to_radians();
+            let azimuth =
+                heading + lerp(cfg.pan_start_deg, cfg.pan_end_deg, step, steps).to_radians();
             let t = start_s
                 + sweep as f64 * (cfg.sweep_duration_s + cfg.reposition_s)
                 + cfg.sweep_duration_s * step as f64 / steps as f64;
@@ -78,13 +89,21 @@ pub fn scan_stop(
                 let dir_world = robot3.rotation * dir_robot;
                 let hit = caster.cast(&origin_world, &dir_world, cfg.max_range_m);
                 let limit = hit.map_or(cfg.max_range_m, |h| h.range_m);
-                let person = people::cast(people_now, t, floor_z_m, &origin_world, &dir_world, limit);
-                let (u, e) = (rng.random::<f64>(), noise.map_or(0.0, |d| d.sample(&mut rng)));
+                let person =
+                    people::cast(people_now, t, floor_z_m, &origin_world, &dir_world, limit);
+                let (u, e) = (
+                    rng.random::<f64>(),
+                    noise.map_or(0.0, |d| d.sample(&mut rng)),
+                );
                 let (range, surface) = match (person, hit) {
                     (Some(r), _) => (r, -1),
                     (None, Some(h)) => {
                         let incidence = h.normal.dot(&dir_world).abs().min(1.0).acos();
-                        if u < dropout_probability(incidence, cfg.dropout_start_deg, cfg.dropout_full_deg) {
+                        if u < dropout_probability(
+                            incidence,
+                            cfg.dropout_start_deg,
+                            cfg.dropout_full_deg,
+                        ) {
                             continue;
                         }
                         (h.range_m, h.surface as i32)
@@ -100,7 +119,11 @@ pub fn scan_stop(
         .collect();
 
     let total: usize = fans.iter().map(|f| f.0.len()).sum();
-    let (mut points, mut surfaces, mut sweep_ids) = (Vec::with_capacity(total), Vec::with_capacity(total), Vec::with_capacity(total));
+    let (mut points, mut surfaces, mut sweep_ids) = (
+        Vec::with_capacity(total),
+        Vec::with_capacity(total),
+        Vec::with_capacity(total),
+    );
     for (p, s, sweep) in fans {
         sweep_ids.extend(std::iter::repeat_n(sweep, p.len()));
         points.extend(p);

@@ -4,8 +4,8 @@ use crate::config::SimConfig;
 use crate::odometry::Odometer;
 use crate::planar_scanner::{self, LaserSide, PlanarScan};
 use crate::raycast::RayCaster;
-use crate::rotating_scanner::{self, ScanStop};
 use crate::rng;
+use crate::rotating_scanner::{self, ScanStop};
 use crate::tour::{Tour, TourError, plan_tour};
 use hybridmap_geometry::Pose2;
 use hybridmap_world::World;
@@ -63,11 +63,17 @@ impl SimulatedRun {
 }
 
 /// Simulates a tour of `world`: plans it, times it, and records every sensor along it.
-pub fn simulate(world: &World, cfg: &SimConfig, progress: &dyn Progress) -> Result<SimulatedRun, SimError> {
+pub fn simulate(
+    world: &World,
+    cfg: &SimConfig,
+    progress: &dyn Progress,
+) -> Result<SimulatedRun, SimError> {
     let rot = &cfg.rotating;
     let scan_duration_s = rot.sweeps as f64 * (rot.sweep_duration_s + rot.reposition_s);
-    let tour = plan_tour(world, &cfg.motion, scan_duration_s)
-        .map_err(|source| SimError::Tour { world: world.name.clone(), source })?;
+    let tour = plan_tour(world, &cfg.motion, scan_duration_s).map_err(|source| SimError::Tour {
+        world: world.name.clone(),
+        source,
+    })?;
     let caster = RayCaster::new(&world.triangles);
     let people: &[hybridmap_world::Person] = if cfg.people { &world.people } else { &[] };
 
@@ -88,7 +94,10 @@ pub fn simulate(world: &World, cfg: &SimConfig, progress: &dyn Progress) -> Resu
     }
 
     // Odometry runs in sequence: each pose integrates the previous increment.
-    let truth: Vec<(Pose2, f64, f64)> = stamps.iter().map(|(t, _)| tour.state_at(*t, &cfg.motion)).collect();
+    let truth: Vec<(Pose2, f64, f64)> = stamps
+        .iter()
+        .map(|(t, _)| tour.state_at(*t, &cfg.motion))
+        .collect();
     let mut odo_rng = rng::stream(cfg.seed, rng::ODOMETRY, 0);
     let start = truth.first().map_or(Pose2::IDENTITY, |s| s.0);
     let mut odometer = Odometer::new(cfg.odometry.clone(), start);
@@ -110,12 +119,29 @@ pub fn simulate(world: &World, cfg: &SimConfig, progress: &dyn Progress) -> Resu
                 LaserSide::Rear => cfg.planar.rear_mount,
             };
             let (true_pose, tv, rv) = truth[i];
-            let (ranges_m, surfaces) =
-                planar_scanner::scan(&caster, people, &cfg.planar, world.floor_z_m, &true_pose, &mount, t, &mut rng);
+            let (ranges_m, surfaces) = planar_scanner::scan(
+                &caster,
+                people,
+                &cfg.planar,
+                world.floor_z_m,
+                &true_pose,
+                &mount,
+                t,
+                &mut rng,
+            );
             if i % 256 == 0 {
                 progress.advance(256.min(stamps.len() - i) as u64);
             }
-            PlanarScan { timestamp_s: t, side, ranges_m, surfaces, true_pose, odom_pose: odom[i], tv_m_s: tv, rv_rad_s: rv }
+            PlanarScan {
+                timestamp_s: t,
+                side,
+                ranges_m,
+                surfaces,
+                true_pose,
+                odom_pose: odom[i],
+                tv_m_s: tv,
+                rv_rad_s: rv,
+            }
         })
         .collect();
 
@@ -133,7 +159,9 @@ pub fn simulate(world: &World, cfg: &SimConfig, progress: &dyn Progress) -> Resu
             index,
         );
         // The robot stands still during the scan: odometry at any scan of the stop holds.
-        let at = stamps.partition_point(|(t, _)| *t < stop.start_s).min(odom.len().saturating_sub(1));
+        let at = stamps
+            .partition_point(|(t, _)| *t < stop.start_s)
+            .min(odom.len().saturating_sub(1));
         stops.push(ScanStop {
             index,
             room: Some(stop.room),
@@ -146,5 +174,11 @@ pub fn simulate(world: &World, cfg: &SimConfig, progress: &dyn Progress) -> Resu
         });
         progress.advance(1);
     }
-    Ok(SimulatedRun { world_name: world.name.clone(), config: cfg.clone(), tour, scans, stops })
+    Ok(SimulatedRun {
+        world_name: world.name.clone(),
+        config: cfg.clone(),
+        tour,
+        scans,
+        stops,
+    })
 }

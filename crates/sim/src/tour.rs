@@ -11,7 +11,9 @@ use std::collections::BinaryHeap;
 #[derive(Debug, thiserror::Error)]
 pub enum TourError {
     /// A scan stop (given or chosen) cannot be reached from the start.
-    #[error("room '{room}': the scan stop ({x:.2}, {y:.2}) cannot be reached from the start with a robot radius of {radius_m} m")]
+    #[error(
+        "room '{room}': the scan stop ({x:.2}, {y:.2}) cannot be reached from the start with a robot radius of {radius_m} m"
+    )]
     Unreachable {
         /// The room's name.
         room: String,
@@ -94,21 +96,36 @@ pub struct Tour {
 impl Tour {
     /// The true pose and the commanded speeds `(tv, rv)` at time `t_s`.
     pub fn state_at(&self, t_s: f64, cfg: &MotionConfig) -> (Pose2, f64, f64) {
-        let i = self.motions.partition_point(|(t0, _, _)| *t0 <= t_s).saturating_sub(1);
+        let i = self
+            .motions
+            .partition_point(|(t0, _, _)| *t0 <= t_s)
+            .saturating_sub(1);
         let Some(&(t0, dur, motion)) = self.motions.get(i) else {
             return (Pose2::IDENTITY, 0.0, 0.0);
         };
-        let f = if dur > 0.0 { ((t_s - t0) / dur).clamp(0.0, 1.0) } else { 1.0 };
+        let f = if dur > 0.0 {
+            ((t_s - t0) / dur).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         let moving = f < 1.0;
         match motion {
             Motion::Turn { from, to_theta } => {
                 let d = angle_diff(to_theta, from.theta);
-                let rv = if moving { cfg.turn_rate_rad_s * d.signum() } else { 0.0 };
+                let rv = if moving {
+                    cfg.turn_rate_rad_s * d.signum()
+                } else {
+                    0.0
+                };
                 (Pose2::new(from.x, from.y, from.theta + f * d), 0.0, rv)
             }
             Motion::Drive { from, to } => {
                 let p = from.translation() + (to - from.translation()) * f;
-                (Pose2::new(p.x, p.y, from.theta), if moving { cfg.speed_m_s } else { 0.0 }, 0.0)
+                (
+                    Pose2::new(p.x, p.y, from.theta),
+                    if moving { cfg.speed_m_s } else { 0.0 },
+                    0.0,
+                )
             }
             Motion::Scan { pose, .. } | Motion::Rest { pose } => (pose, 0.0, 0.0),
         }
@@ -128,7 +145,10 @@ struct Grid {
 impl Grid {
     fn build(world: &World, cfg: &MotionConfig) -> Grid {
         let res = cfg.planning_resolution_m.max(0.01);
-        let (mut lo, mut hi) = (Point2::new(f64::INFINITY, f64::INFINITY), Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            Point2::new(f64::INFINITY, f64::INFINITY),
+            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
         for r in &world.rooms {
             if let Some((a, b)) = r.polygon.bounds() {
                 lo = Point2::new(lo.x.min(a.x), lo.y.min(a.y));
@@ -140,39 +160,61 @@ impl Grid {
         let h = (((hi.y - lo.y) + 1.0) / res).ceil() as usize;
         let mut free = vec![false; w * h];
         for (i, f) in free.iter_mut().enumerate() {
-            let p = Point2::new(x0 + (i % w) as f64 * res + res / 2.0, y0 + (i / w) as f64 * res + res / 2.0);
+            let p = Point2::new(
+                x0 + (i % w) as f64 * res + res / 2.0,
+                y0 + (i / w) as f64 * res + res / 2.0,
+            );
             *f = world.rooms.iter().any(|r| r.polygon.contains(&p));
         }
         for o in &world.obstacles {
             if o.z_min_m >= world.floor_z_m + cfg.robot_height_m {
                 continue;
             }
-            let Some((a, b)) = o.footprint.bounds() else { continue };
+            let Some((a, b)) = o.footprint.bounds() else {
+                continue;
+            };
             let c0 = (((a.x - x0) / res).floor().max(0.0) as usize).min(w);
             let c1 = (((b.x - x0) / res).ceil().max(0.0) as usize).min(w);
             let r0 = (((a.y - y0) / res).floor().max(0.0) as usize).min(h);
             let r1 = (((b.y - y0) / res).ceil().max(0.0) as usize).min(h);
             for r in r0..r1 {
                 for c in c0..c1 {
-                    let p = Point2::new(x0 + c as f64 * res + res / 2.0, y0 + r as f64 * res + res / 2.0);
+                    let p = Point2::new(
+                        x0 + c as f64 * res + res / 2.0,
+                        y0 + r as f64 * res + res / 2.0,
+                    );
                     if o.footprint.contains(&p) {
                         free[r * w + c] = false;
                     }
                 }
             }
         }
-        let clearance_m = distance_transform(&free, w, h).into_iter().map(|d2| d2.sqrt() * res).collect();
-        Grid { x0, y0, res, w, h, clearance_m }
+        let clearance_m = distance_transform(&free, w, h)
+            .into_iter()
+            .map(|d2| d2.sqrt() * res)
+            .collect();
+        Grid {
+            x0,
+            y0,
+            res,
+            w,
+            h,
+            clearance_m,
+        }
     }
 
     fn cell(&self, p: &Point2) -> Option<usize> {
         let c = ((p.x - self.x0) / self.res).floor();
         let r = ((p.y - self.y0) / self.res).floor();
-        (c >= 0.0 && r >= 0.0 && (c as usize) < self.w && (r as usize) < self.h).then(|| r as usize * self.w + c as usize)
+        (c >= 0.0 && r >= 0.0 && (c as usize) < self.w && (r as usize) < self.h)
+            .then(|| r as usize * self.w + c as usize)
     }
 
     fn centre(&self, i: usize) -> Point2 {
-        Point2::new(self.x0 + (i % self.w) as f64 * self.res + self.res / 2.0, self.y0 + (i / self.w) as f64 * self.res + self.res / 2.0)
+        Point2::new(
+            self.x0 + (i % self.w) as f64 * self.res + self.res / 2.0,
+            self.y0 + (i / self.w) as f64 * self.res + self.res / 2.0,
+        )
     }
 
     /// The traversable cell nearest to `p` within `radius_m`.
@@ -189,7 +231,10 @@ impl Grid {
                 }
                 let i = r as usize * self.w + c as usize;
                 let d = (self.centre(i) - p).norm();
-                if self.clearance_m[i] >= min_clearance && d <= search_m && best.is_none_or(|(bd, _)| d < bd) {
+                if self.clearance_m[i] >= min_clearance
+                    && d <= search_m
+                    && best.is_none_or(|(bd, _)| d < bd)
+                {
                     best = Some((d, i));
                 }
             }
@@ -233,7 +278,9 @@ fn dt_1d(f: &[f64], d: &mut [f64]) {
     let mut k = 0usize;
     z[0] = f64::NEG_INFINITY;
     z[1] = f64::INFINITY;
-    let parabola = |q: usize, p: usize| ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64));
+    let parabola = |q: usize, p: usize| {
+        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
+    };
     for q in 1..n {
         let mut s = parabola(q, v[k]);
         // z[0] is minus infinity, so this stops at k = 0 at the latest.
@@ -284,7 +331,16 @@ fn dijkstra(grid: &Grid, start: usize, cfg: &MotionConfig) -> (Vec<f64>, Vec<usi
             continue;
         }
         let (col, row) = ((i % grid.w) as i64, (i / grid.w) as i64);
-        for (dc, dr, len) in [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0), (1, 1, 2f64.sqrt()), (1, -1, 2f64.sqrt()), (-1, 1, 2f64.sqrt()), (-1, -1, 2f64.sqrt())] {
+        for (dc, dr, len) in [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, 2f64.sqrt()),
+            (1, -1, 2f64.sqrt()),
+            (-1, 1, 2f64.sqrt()),
+            (-1, -1, 2f64.sqrt()),
+        ] {
             let (c2, r2) = (col + dc, row + dr);
             if c2 < 0 || r2 < 0 || c2 as usize >= grid.w || r2 as usize >= grid.h {
                 continue;
@@ -294,7 +350,8 @@ fn dijkstra(grid: &Grid, start: usize, cfg: &MotionConfig) -> (Vec<f64>, Vec<usi
             if clear < cfg.robot_radius_m {
                 continue;
             }
-            let penalty = 1.0 + 4.0 * ((want - clear).max(0.0) / cfg.preferred_clearance_m.max(1e-3));
+            let penalty =
+                1.0 + 4.0 * ((want - clear).max(0.0) / cfg.preferred_clearance_m.max(1e-3));
             let nc = c + len * grid.res * penalty;
             if nc < cost[j] {
                 cost[j] = nc;
@@ -339,7 +396,11 @@ fn smooth(grid: &Grid, cells: &[usize], cfg: &MotionConfig) -> Vec<Point2> {
 /// Plans the tour: the world's explicit waypoints in order, or else the scan stops of every
 /// room (those the world gives, else the most open place near the room's centre), visited
 /// nearest first from the start; then back to the start.
-pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Result<Tour, TourError> {
+pub fn plan_tour(
+    world: &World,
+    cfg: &MotionConfig,
+    scan_duration_s: f64,
+) -> Result<Tour, TourError> {
     let grid = Grid::build(world, cfg);
     let radius = cfg.robot_radius_m;
     // (room id, room name, where, whether to scan there)
@@ -348,25 +409,51 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
     if ordered {
         for (p, scan) in &world.tour {
             let room = world.room_at(p);
-            stops.push((room.map_or(0, |r| r.id), room.map_or_else(String::new, |r| r.name.clone()), *p, *scan));
+            stops.push((
+                room.map_or(0, |r| r.id),
+                room.map_or_else(String::new, |r| r.name.clone()),
+                *p,
+                *scan,
+            ));
         }
     } else {
         for room in &world.rooms {
             if room.scan_stops.is_empty() {
-                stops.push((room.id, room.name.clone(), auto_stop(&grid, room, radius)?, true));
+                stops.push((
+                    room.id,
+                    room.name.clone(),
+                    auto_stop(&grid, room, radius)?,
+                    true,
+                ));
             } else {
-                stops.extend(room.scan_stops.iter().map(|p| (room.id, room.name.clone(), *p, true)));
+                stops.extend(
+                    room.scan_stops
+                        .iter()
+                        .map(|p| (room.id, room.name.clone(), *p, true)),
+                );
             }
         }
     }
-    let start_pose = world.start.unwrap_or_else(|| stops.first().map_or(Pose2::IDENTITY, |s| Pose2::new(s.2.x, s.2.y, 0.0)));
-    let no_room = |what: String, p: Point2| TourError::NoRoom { what, x: p.x, y: p.y, radius_m: radius };
+    let start_pose = world.start.unwrap_or_else(|| {
+        stops
+            .first()
+            .map_or(Pose2::IDENTITY, |s| Pose2::new(s.2.x, s.2.y, 0.0))
+    });
+    let no_room = |what: String, p: Point2| TourError::NoRoom {
+        what,
+        x: p.x,
+        y: p.y,
+        radius_m: radius,
+    };
     let start_cell = grid
         .nearest_traversable(&start_pose.translation(), radius, 0.5)
         .ok_or_else(|| no_room("the start".into(), start_pose.translation()))?;
     let mut stop_cells = Vec::new();
     for (_, name, p, _) in &stops {
-        stop_cells.push(grid.nearest_traversable(p, radius, 0.75).ok_or_else(|| no_room(format!("room '{name}'"), *p))?);
+        stop_cells.push(
+            grid.nearest_traversable(p, radius, 0.75)
+                .ok_or_else(|| no_room(format!("room '{name}'"), *p))?,
+        );
     }
 
     let mut motions = Vec::new();
@@ -380,7 +467,11 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
         motions.push((*t, dur, m));
         *t += dur;
     };
-    let drive_along = |path: &[Point2], pose: &mut Pose2, t: &mut f64, length_m: &mut f64, push: &mut dyn FnMut(Motion, f64, &mut f64)| {
+    let drive_along = |path: &[Point2],
+                       pose: &mut Pose2,
+                       t: &mut f64,
+                       length_m: &mut f64,
+                       push: &mut dyn FnMut(Motion, f64, &mut f64)| {
         for p in path.iter().skip(1) {
             let d = p - pose.translation();
             if d.norm() < 1e-6 {
@@ -389,7 +480,14 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
             let heading = d.y.atan2(d.x);
             let turn = angle_diff(heading, pose.theta).abs();
             if turn > 1e-6 {
-                push(Motion::Turn { from: *pose, to_theta: heading }, turn / cfg.turn_rate_rad_s, t);
+                push(
+                    Motion::Turn {
+                        from: *pose,
+                        to_theta: heading,
+                    },
+                    turn / cfg.turn_rate_rad_s,
+                    t,
+                );
             }
             let from = Pose2::new(pose.x, pose.y, heading);
             push(Motion::Drive { from, to: *p }, d.norm() / cfg.speed_m_s, t);
@@ -408,13 +506,22 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
             remaining
                 .iter()
                 .enumerate()
-                .min_by(|a, b| cost[stop_cells[*a.1]].total_cmp(&cost[stop_cells[*b.1]]).then(a.1.cmp(b.1)))
+                .min_by(|a, b| {
+                    cost[stop_cells[*a.1]]
+                        .total_cmp(&cost[stop_cells[*b.1]])
+                        .then(a.1.cmp(b.1))
+                })
                 .ok_or_else(|| no_room("the tour".into(), pose.translation()))?
         };
         let target = stop_cells[next];
         if !cost[target].is_finite() {
             let (_, name, p, _) = &stops[next];
-            return Err(TourError::Unreachable { room: name.clone(), x: p.x, y: p.y, radius_m: radius });
+            return Err(TourError::Unreachable {
+                room: name.clone(),
+                x: p.x,
+                y: p.y,
+                radius_m: radius,
+            });
         }
         let mut cells = vec![target];
         while let Some(&last) = cells.last() {
@@ -428,8 +535,19 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
         path[0] = pose.translation();
         drive_along(&path, &mut pose, &mut t, &mut length_m, &mut push);
         if stops[next].3 {
-            tour_stops.push(TourStop { pose, room: stops[next].0, start_s: t });
-            push(Motion::Scan { pose, stop: tour_stops.len() - 1 }, scan_duration_s, &mut t);
+            tour_stops.push(TourStop {
+                pose,
+                room: stops[next].0,
+                start_s: t,
+            });
+            push(
+                Motion::Scan {
+                    pose,
+                    stop: tour_stops.len() - 1,
+                },
+                scan_duration_s,
+                &mut t,
+            );
         }
         current = target;
         remaining.remove(k);
@@ -452,22 +570,41 @@ pub fn plan_tour(world: &World, cfg: &MotionConfig, scan_duration_s: f64) -> Res
     }
     // And a short rest at the end.
     push(Motion::Rest { pose }, 1.0, &mut t);
-    Ok(Tour { motions, stops: tour_stops, duration_s: t, length_m })
+    Ok(Tour {
+        motions,
+        stops: tour_stops,
+        duration_s: t,
+        length_m,
+    })
 }
 
 /// The most open place of a room near its centre.
 fn auto_stop(grid: &Grid, room: &hybridmap_world::Room, radius: f64) -> Result<Point2, TourError> {
     let centroid = room.polygon.centroid();
-    let cells: Vec<usize> = (0..grid.w * grid.h).filter(|&i| room.polygon.contains(&grid.centre(i))).collect();
-    let max_clear = cells.iter().map(|&i| grid.clearance_m[i]).fold(0.0, f64::max);
+    let cells: Vec<usize> = (0..grid.w * grid.h)
+        .filter(|&i| room.polygon.contains(&grid.centre(i)))
+        .collect();
+    let max_clear = cells
+        .iter()
+        .map(|&i| grid.clearance_m[i])
+        .fold(0.0, f64::max);
     if max_clear < radius {
-        return Err(TourError::NoRoom { what: format!("room '{}'", room.name), x: centroid.x, y: centroid.y, radius_m: radius });
+        return Err(TourError::NoRoom {
+            what: format!("room '{}'", room.name),
+            x: centroid.x,
+            y: centroid.y,
+            radius_m: radius,
+        });
     }
     let good = (0.8 * max_clear).max(radius);
     let best = cells
         .iter()
         .filter(|&&i| grid.clearance_m[i] >= good)
-        .min_by(|&&a, &&b| (grid.centre(a) - centroid).norm().total_cmp(&(grid.centre(b) - centroid).norm()))
+        .min_by(|&&a, &&b| {
+            (grid.centre(a) - centroid)
+                .norm()
+                .total_cmp(&(grid.centre(b) - centroid).norm())
+        })
         .copied()
         .unwrap_or(cells[0]);
     Ok(grid.centre(best))

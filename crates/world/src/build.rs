@@ -143,12 +143,19 @@ fn p2(v: [f64; 2]) -> Point2 {
 impl World {
     /// Parses and builds a world file's text.
     pub fn from_toml(text: &str, source_name: &str) -> Result<World, WorldError> {
-        World::build(&WorldDescription::from_toml(text, source_name)?, source_name)
+        World::build(
+            &WorldDescription::from_toml(text, source_name)?,
+            source_name,
+        )
     }
 
     /// Builds the geometry of a description, checking it for consistency.
     pub fn build(desc: &WorldDescription, source_name: &str) -> Result<World, WorldError> {
-        let invalid = |what: String, message: String| WorldError::Invalid { source_name: source_name.to_string(), what, message };
+        let invalid = |what: String, message: String| WorldError::Invalid {
+            source_name: source_name.to_string(),
+            what,
+            message,
+        };
         let mut builder = Builder::default();
 
         // Rooms: floors and ceilings.
@@ -156,15 +163,24 @@ impl World {
         for (i, r) in desc.rooms.iter().enumerate() {
             let polygon = Polygon2::new(r.polygon.iter().copied().map(p2).collect());
             if polygon.vertices.len() < 3 || polygon.area() < 1e-6 {
-                return Err(invalid(format!("rooms[{i}] ({})", r.name), "the polygon needs at least 3 vertices and a non-zero area".into()));
+                return Err(invalid(
+                    format!("rooms[{i}] ({})", r.name),
+                    "the polygon needs at least 3 vertices and a non-zero area".into(),
+                ));
             }
             if rooms.iter().any(|o: &Room| o.name == r.name) {
-                return Err(invalid(format!("rooms[{i}]"), format!("the name '{}' is used twice", r.name)));
+                return Err(invalid(
+                    format!("rooms[{i}]"),
+                    format!("the name '{}' is used twice", r.name),
+                ));
             }
             let floor_z_m = r.floor_z_m.unwrap_or(desc.floor_z_m);
             let ceiling_z_m = r.ceiling_z_m.unwrap_or(desc.ceiling_z_m);
             if ceiling_z_m <= floor_z_m + 0.5 {
-                return Err(invalid(format!("rooms[{i}] ({})", r.name), "the ceiling must be at least 0.5 m above the floor".into()));
+                return Err(invalid(
+                    format!("rooms[{i}] ({})", r.name),
+                    "the ceiling must be at least 0.5 m above the floor".into(),
+                ));
             }
             rooms.push(Room {
                 id: i as u32 + 1,
@@ -177,17 +193,46 @@ impl World {
             });
         }
         for room in &rooms {
-            for (z, normal, label) in [(room.floor_z_m, 1.0, SurfaceLabel::Floor), (room.ceiling_z_m, -1.0, SurfaceLabel::Ceiling)] {
-                let v: Vec<Point3> = room.polygon.vertices.iter().map(|p| Point3::new(p.x, p.y, z)).collect();
-                let triangles = triangulate(&room.polygon.vertices).into_iter().map(|t| [v[t[0]], v[t[1]], v[t[2]]]).collect();
+            for (z, normal, label) in [
+                (room.floor_z_m, 1.0, SurfaceLabel::Floor),
+                (room.ceiling_z_m, -1.0, SurfaceLabel::Ceiling),
+            ] {
+                let v: Vec<Point3> = room
+                    .polygon
+                    .vertices
+                    .iter()
+                    .map(|p| Point3::new(p.x, p.y, z))
+                    .collect();
+                let triangles = triangulate(&room.polygon.vertices)
+                    .into_iter()
+                    .map(|t| [v[t[0]], v[t[1]], v[t[2]]])
+                    .collect();
                 let normal = Vector3::z() * normal;
-                builder.add(Face { polygon: orient(v, &normal), normal, triangles, label, room: Some(room.id) }, None);
+                builder.add(
+                    Face {
+                        polygon: orient(v, &normal),
+                        normal,
+                        triangles,
+                        label,
+                        room: Some(room.id),
+                    },
+                    None,
+                );
             }
         }
-        let floor_z_m = rooms.iter().map(|r| r.floor_z_m).fold(f64::INFINITY, f64::min);
-        let ceiling_z_m = rooms.iter().map(|r| r.ceiling_z_m).fold(f64::NEG_INFINITY, f64::max);
+        let floor_z_m = rooms
+            .iter()
+            .map(|r| r.floor_z_m)
+            .fold(f64::INFINITY, f64::min);
+        let ceiling_z_m = rooms
+            .iter()
+            .map(|r| r.ceiling_z_m)
+            .fold(f64::NEG_INFINITY, f64::max);
         if rooms.is_empty() {
-            return Err(invalid("rooms".into(), "a world needs at least one room".into()));
+            return Err(invalid(
+                "rooms".into(),
+                "a world needs at least one room".into(),
+            ));
         }
 
         // Walls, with their gaps.
@@ -196,13 +241,25 @@ impl World {
             let thickness_m = w.thickness_m.unwrap_or(desc.wall_thickness_m);
             let centre = Segment2::new(p2(w.from), p2(w.to));
             if centre.length() < 1e-6 || thickness_m <= 0.0 {
-                return Err(invalid(format!("walls[{i}]"), "a wall needs a non-zero length and thickness".into()));
+                return Err(invalid(
+                    format!("walls[{i}]"),
+                    "a wall needs a non-zero length and thickness".into(),
+                ));
             }
             let d = centre.direction() * (thickness_m / 2.0);
-            walls.push(WallBox { centre: Segment2::new(centre.a - d, centre.b + d), thickness_m });
+            walls.push(WallBox {
+                centre: Segment2::new(centre.a - d, centre.b + d),
+                thickness_m,
+            });
         }
-        let room_polys: Vec<(u32, Polygon2)> = rooms.iter().map(|r| (r.id, r.polygon.clone())).collect();
-        let room_at = |p: &Point2| room_polys.iter().find(|(_, poly)| poly.contains(p)).map(|(id, _)| *id);
+        let room_polys: Vec<(u32, Polygon2)> =
+            rooms.iter().map(|r| (r.id, r.polygon.clone())).collect();
+        let room_at = |p: &Point2| {
+            room_polys
+                .iter()
+                .find(|(_, poly)| poly.contains(p))
+                .map(|(id, _)| *id)
+        };
         let mut gaps: Vec<Vec<Gap>> = vec![Vec::new(); walls.len()];
         let mut doors = Vec::new();
         for (i, d) in desc.doors.iter().enumerate() {
@@ -211,7 +268,12 @@ impl World {
             let is_opening = match d.kind.as_str() {
                 "door" => false,
                 "opening" => true,
-                other => return Err(invalid(what(), format!("kind '{other}' is neither 'door' nor 'opening'"))),
+                other => {
+                    return Err(invalid(
+                        what(),
+                        format!("kind '{other}' is neither 'door' nor 'opening'"),
+                    ));
+                }
             };
             if d.width_m <= 0.0 || (!is_opening && d.height_m <= 0.0) {
                 return Err(invalid(what(), "width and height must be positive".into()));
@@ -219,20 +281,33 @@ impl World {
             let wall_index = walls
                 .iter()
                 .position(|w| w.centre.distance_to_point(&c) < 1e-3 + w.thickness_m / 4.0)
-                .ok_or_else(|| invalid(what(), "the centre lies on no wall's centre line".into()))?;
+                .ok_or_else(|| {
+                    invalid(what(), "the centre lies on no wall's centre line".into())
+                })?;
             let wall = walls[wall_index];
             let s = wall.centre.closest_parameter(&c) * wall.centre.length();
             let (s0, s1) = (s - d.width_m / 2.0, s + d.width_m / 2.0);
             if s0 < wall.thickness_m || s1 > wall.centre.length() - wall.thickness_m {
-                return Err(invalid(what(), "the gap does not fit inside its wall".into()));
+                return Err(invalid(
+                    what(),
+                    "the gap does not fit inside its wall".into(),
+                ));
             }
-            let height_m = if is_opening { None } else { Some(floor_z_m + d.height_m) };
+            let height_m = if is_opening {
+                None
+            } else {
+                Some(floor_z_m + d.height_m)
+            };
             gaps[wall_index].push(Gap { s0, s1, height_m });
             let dir = wall.centre.direction();
-            let normal = hybridmap_geometry::Vector2::new(-dir.y, dir.x) * (wall.thickness_m / 2.0 + 0.3);
+            let normal =
+                hybridmap_geometry::Vector2::new(-dir.y, dir.x) * (wall.thickness_m / 2.0 + 0.3);
             let sides = [room_at(&(c + normal)), room_at(&(c - normal))];
             let [Some(a), Some(b)] = sides else {
-                return Err(invalid(what(), "a door must lead from one room into another; a side lies in no room".into()));
+                return Err(invalid(
+                    what(),
+                    "a door must lead from one room into another; a side lies in no room".into(),
+                ));
             };
             if a == b {
                 return Err(invalid(what(), "both sides lie in the same room".into()));
@@ -246,7 +321,11 @@ impl World {
                 rooms: [a.min(b), a.max(b)],
             });
         }
-        let ctx = WallContext { walls: &walls, rooms: &room_polys, z_range: (floor_z_m, ceiling_z_m) };
+        let ctx = WallContext {
+            walls: &walls,
+            rooms: &room_polys,
+            z_range: (floor_z_m, ceiling_z_m),
+        };
         for (i, wall) in walls.iter().enumerate() {
             for face in ctx.faces(i, &gaps[i]) {
                 builder.add(face, None);
@@ -258,8 +337,15 @@ impl World {
             let dir = wall.centre.direction();
             let solid = |s0: f64, s1: f64, z_min_m: f64, builder: &mut Builder| {
                 if s1 > s0 {
-                    let piece = WallBox { centre: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1), thickness_m: wall.thickness_m };
-                    builder.obstacles.push(Obstacle { footprint: piece.footprint(), z_min_m, z_max_m: ceiling_z_m });
+                    let piece = WallBox {
+                        centre: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
+                        thickness_m: wall.thickness_m,
+                    };
+                    builder.obstacles.push(Obstacle {
+                        footprint: piece.footprint(),
+                        z_min_m,
+                        z_max_m: ceiling_z_m,
+                    });
                 }
             };
             for g in &sorted {
@@ -278,38 +364,66 @@ impl World {
             let at = p2(f.at);
             let room = rooms.iter().find(|r| r.polygon.contains(&at));
             let Some(room) = room else {
-                return Err(invalid(format!("furniture[{i}] ({:?} at ({}, {}))", f.kind, f.at[0], f.at[1]), "it stands in no room".into()));
+                return Err(invalid(
+                    format!(
+                        "furniture[{i}] ({:?} at ({}, {}))",
+                        f.kind, f.at[0], f.at[1]
+                    ),
+                    "it stands in no room".into(),
+                ));
             };
             if let Some(size) = f.size {
-                if size.iter().any(|v| !(*v > 0.0)) {
-                    return Err(invalid(format!("furniture[{i}]"), "every size must be positive".into()));
+                if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(invalid(
+                        format!("furniture[{i}]"),
+                        "every size must be positive".into(),
+                    ));
                 }
             }
             let pose = Pose2::new(at.x, at.y, f.yaw_deg.to_radians());
             for part in furniture::parts(f, i, room.ceiling_z_m - room.floor_z_m) {
                 builder.add_box(&part, &pose, room, i);
             }
-            furniture.push(Furniture { kind: f.kind, world_from_furniture: pose, room: Some(room.id) });
+            furniture.push(Furniture {
+                kind: f.kind,
+                world_from_furniture: pose,
+                room: Some(room.id),
+            });
         }
 
         let mut people = Vec::new();
         for (i, p) in desc.people.iter().enumerate() {
             if p.path.len() < 2 || p.speed_m_s <= 0.0 {
-                return Err(invalid(format!("people[{i}]"), "a person needs a path of at least two points and a positive speed".into()));
+                return Err(invalid(
+                    format!("people[{i}]"),
+                    "a person needs a path of at least two points and a positive speed".into(),
+                ));
             }
-            people.push(Person { path: p.path.iter().copied().map(p2).collect(), speed_m_s: p.speed_m_s, phase_s: p.phase_s });
+            people.push(Person {
+                path: p.path.iter().copied().map(p2).collect(),
+                speed_m_s: p.speed_m_s,
+                phase_s: p.phase_s,
+            });
         }
-        let start = desc.start.map(|s| Pose2::new(s[0], s[1], s[2].to_radians()));
+        let start = desc
+            .start
+            .map(|s| Pose2::new(s[0], s[1], s[2].to_radians()));
         if let Some(s) = start {
             if room_at(&s.translation()).is_none() {
-                return Err(invalid("start".into(), format!("({}, {}) lies in no room", s.x, s.y)));
+                return Err(invalid(
+                    "start".into(),
+                    format!("({}, {}) lies in no room", s.x, s.y),
+                ));
             }
         }
         let mut tour = Vec::new();
         for (i, w) in desc.tour.iter().enumerate() {
             let p = p2(w.at);
             if room_at(&p).is_none() {
-                return Err(invalid(format!("tour[{i}]"), format!("({}, {}) lies in no room", p.x, p.y)));
+                return Err(invalid(
+                    format!("tour[{i}]"),
+                    format!("({}, {}) lies in no room", p.x, p.y),
+                ));
             }
             tour.push((p, w.scan));
         }
@@ -350,15 +464,31 @@ struct Builder {
 impl Builder {
     fn add(&mut self, face: Face, furniture: Option<usize>) {
         let id = self.surfaces.len() as u32;
-        let Some(plane) = face.polygon.first().and_then(|p| Plane::from_point_normal(p, &face.normal)) else {
+        let Some(plane) = face
+            .polygon
+            .first()
+            .and_then(|p| Plane::from_point_normal(p, &face.normal))
+        else {
             return;
         };
         let area_m2 = newell_normal(&face.polygon).norm() / 2.0;
         if area_m2 < 1e-9 {
             return;
         }
-        self.triangles.extend(face.triangles.iter().map(|&vertices| Triangle { vertices, surface: id }));
-        self.surfaces.push(Surface { id, plane, polygon: face.polygon, label: face.label, room: face.room, furniture, area_m2 });
+        self.triangles
+            .extend(face.triangles.iter().map(|&vertices| Triangle {
+                vertices,
+                surface: id,
+            }));
+        self.surfaces.push(Surface {
+            id,
+            plane,
+            polygon: face.polygon,
+            label: face.label,
+            room: face.room,
+            furniture,
+            area_m2,
+        });
     }
 
     fn add_box(&mut self, part: &BoxPart, world_from_furniture: &Pose2, room: &Room, index: usize) {
@@ -374,20 +504,77 @@ impl Builder {
             Vector3::new(c * x - s * y, s * x + c * y, 0.0)
         };
         let mut faces = vec![
-            ([corner(x0, y0, z0), corner(x1, y0, z0), corner(x1, y0, z1), corner(x0, y0, z1)], rotate(0.0, -1.0), part.sides),
-            ([corner(x1, y1, z0), corner(x0, y1, z0), corner(x0, y1, z1), corner(x1, y1, z1)], rotate(0.0, 1.0), part.sides),
-            ([corner(x0, y1, z0), corner(x0, y0, z0), corner(x0, y0, z1), corner(x0, y1, z1)], rotate(-1.0, 0.0), part.sides),
-            ([corner(x1, y0, z0), corner(x1, y1, z0), corner(x1, y1, z1), corner(x1, y0, z1)], rotate(1.0, 0.0), part.sides),
+            (
+                [
+                    corner(x0, y0, z0),
+                    corner(x1, y0, z0),
+                    corner(x1, y0, z1),
+                    corner(x0, y0, z1),
+                ],
+                rotate(0.0, -1.0),
+                part.sides,
+            ),
+            (
+                [
+                    corner(x1, y1, z0),
+                    corner(x0, y1, z0),
+                    corner(x0, y1, z1),
+                    corner(x1, y1, z1),
+                ],
+                rotate(0.0, 1.0),
+                part.sides,
+            ),
+            (
+                [
+                    corner(x0, y1, z0),
+                    corner(x0, y0, z0),
+                    corner(x0, y0, z1),
+                    corner(x0, y1, z1),
+                ],
+                rotate(-1.0, 0.0),
+                part.sides,
+            ),
+            (
+                [
+                    corner(x1, y0, z0),
+                    corner(x1, y1, z0),
+                    corner(x1, y1, z1),
+                    corner(x1, y0, z1),
+                ],
+                rotate(1.0, 0.0),
+                part.sides,
+            ),
         ];
         // Faces resting on the floor or touching the ceiling are never seen.
         if z0 > room.floor_z_m + 1e-9 {
-            faces.push(([corner(x0, y0, z0), corner(x0, y1, z0), corner(x1, y1, z0), corner(x1, y0, z0)], -Vector3::z(), SurfaceLabel::Other));
+            faces.push((
+                [
+                    corner(x0, y0, z0),
+                    corner(x0, y1, z0),
+                    corner(x1, y1, z0),
+                    corner(x1, y0, z0),
+                ],
+                -Vector3::z(),
+                SurfaceLabel::Other,
+            ));
         }
         if z1 < room.ceiling_z_m - 1e-9 {
-            faces.push(([corner(x0, y0, z1), corner(x1, y0, z1), corner(x1, y1, z1), corner(x0, y1, z1)], Vector3::z(), part.top));
+            faces.push((
+                [
+                    corner(x0, y0, z1),
+                    corner(x1, y0, z1),
+                    corner(x1, y1, z1),
+                    corner(x0, y1, z1),
+                ],
+                Vector3::z(),
+                part.top,
+            ));
         }
         for (corners, normal, label) in faces {
-            self.add(quad_face(corners, normal, label, Some(room.id)), Some(index));
+            self.add(
+                quad_face(corners, normal, label, Some(room.id)),
+                Some(index),
+            );
         }
         self.obstacles.push(Obstacle {
             footprint: Polygon2::new(vec![

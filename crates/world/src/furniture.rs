@@ -22,7 +22,12 @@ pub struct BoxPart {
 
 impl BoxPart {
     fn new(min: [f64; 3], max: [f64; 3], top: SurfaceLabel, sides: SurfaceLabel) -> Self {
-        BoxPart { min, max, top, sides }
+        BoxPart {
+            min,
+            max,
+            top,
+            sides,
+        }
     }
 }
 
@@ -46,7 +51,9 @@ pub fn default_size(kind: FurnitureKind, room_height_m: f64) -> [f64; 3] {
 /// world file alone fixes the geometry.
 pub fn parts(desc: &FurnitureDescription, index: usize, room_height_m: f64) -> Vec<BoxPart> {
     use SurfaceLabel::{Cabinet, Other, Shelf, Table};
-    let [l, d, h] = desc.size.unwrap_or_else(|| default_size(desc.kind, room_height_m));
+    let [l, d, h] = desc
+        .size
+        .unwrap_or_else(|| default_size(desc.kind, room_height_m));
     let (hl, hd) = (l / 2.0, d / 2.0);
     let mut parts = Vec::new();
     let legs = |parts: &mut Vec<BoxPart>, top_z: f64, leg: f64, inset: f64| {
@@ -64,20 +71,45 @@ pub fn parts(desc: &FurnitureDescription, index: usize, room_height_m: f64) -> V
     match desc.kind {
         FurnitureKind::Table | FurnitureKind::Desk => {
             let board = 0.03;
-            parts.push(BoxPart::new([-hl, -hd, h - board], [hl, hd, h], Table, Other));
+            parts.push(BoxPart::new(
+                [-hl, -hd, h - board],
+                [hl, hd, h],
+                Table,
+                Other,
+            ));
             legs(&mut parts, h - board, 0.05, 0.04);
             if desc.kind == FurnitureKind::Desk {
                 // A screen on a stand near the back edge.
                 let y = hd - 0.2;
-                parts.push(BoxPart::new([-0.05, y - 0.05, h], [0.05, y + 0.05, h + 0.1], Other, Other));
-                parts.push(BoxPart::new([-0.3, y - 0.02, h + 0.1], [0.3, y + 0.02, h + 0.45], Other, Other));
+                parts.push(BoxPart::new(
+                    [-0.05, y - 0.05, h],
+                    [0.05, y + 0.05, h + 0.1],
+                    Other,
+                    Other,
+                ));
+                parts.push(BoxPart::new(
+                    [-0.3, y - 0.02, h + 0.1],
+                    [0.3, y + 0.02, h + 0.45],
+                    Other,
+                    Other,
+                ));
             }
         }
         FurnitureKind::Chair => {
             let seat_z = 0.46_f64.min(h * 0.55);
-            parts.push(BoxPart::new([-hl, -hd, seat_z - 0.04], [hl, hd, seat_z], Other, Other));
+            parts.push(BoxPart::new(
+                [-hl, -hd, seat_z - 0.04],
+                [hl, hd, seat_z],
+                Other,
+                Other,
+            ));
             legs(&mut parts, seat_z - 0.04, 0.03, 0.02);
-            parts.push(BoxPart::new([-hl, hd - 0.03, seat_z], [hl, hd, h], Other, Other));
+            parts.push(BoxPart::new(
+                [-hl, hd - 0.03, seat_z],
+                [hl, hd, h],
+                Other,
+                Other,
+            ));
         }
         FurnitureKind::Cabinet | FurnitureKind::Fridge => {
             parts.push(BoxPart::new([-hl, -hd, 0.0], [hl, hd, h], Cabinet, Cabinet));
@@ -87,24 +119,55 @@ pub fn parts(desc: &FurnitureDescription, index: usize, room_height_m: f64) -> V
         }
         FurnitureKind::Shelf => {
             let side = 0.02;
-            parts.push(BoxPart::new([-hl, -hd, 0.0], [-hl + side, hd, h], Other, Other));
-            parts.push(BoxPart::new([hl - side, -hd, 0.0], [hl, hd, h], Other, Other));
+            parts.push(BoxPart::new(
+                [-hl, -hd, 0.0],
+                [-hl + side, hd, h],
+                Other,
+                Other,
+            ));
+            parts.push(BoxPart::new(
+                [hl - side, -hd, 0.0],
+                [hl, hd, h],
+                Other,
+                Other,
+            ));
             let boards = ((h - 0.1) / 0.38).floor().max(1.0) as usize;
             for i in 0..=boards {
                 let z = (0.1 + i as f64 * (h - 0.1) / boards as f64).min(h);
-                parts.push(BoxPart::new([-hl + side, -hd, z - 0.02], [hl - side, hd, z], Shelf, Other));
+                parts.push(BoxPart::new(
+                    [-hl + side, -hd, z - 0.02],
+                    [hl - side, hd, z],
+                    Shelf,
+                    Other,
+                ));
             }
         }
         FurnitureKind::Workbench => {
             let board = 0.05;
-            parts.push(BoxPart::new([-hl, -hd, h - board], [hl, hd, h], Table, Other));
+            parts.push(BoxPart::new(
+                [-hl, -hd, h - board],
+                [hl, hd, h],
+                Table,
+                Other,
+            ));
             // Closed body: drawers and a front panel down to the floor.
-            parts.push(BoxPart::new([-hl + 0.02, -hd + 0.02, 0.0], [hl - 0.02, hd - 0.02, h - board], Other, Cabinet));
+            parts.push(BoxPart::new(
+                [-hl + 0.02, -hd + 0.02, 0.0],
+                [hl - 0.02, hd - 0.02, h - board],
+                Other,
+                Cabinet,
+            ));
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_0000 + index as u64);
             for _ in 0..desc.clutter.unwrap_or(6) {
-                let (sx, sy, sz) = (rng.random_range(0.08..0.35), rng.random_range(0.08..0.3), rng.random_range(0.04..0.3));
-                let cx = rng.random_range((-hl + sx / 2.0)..(hl - sx / 2.0).max(-hl + sx / 2.0 + 1e-6));
-                let cy = rng.random_range((-hd + sy / 2.0)..(hd - sy / 2.0).max(-hd + sy / 2.0 + 1e-6));
+                let (sx, sy, sz) = (
+                    rng.random_range(0.08..0.35),
+                    rng.random_range(0.08..0.3),
+                    rng.random_range(0.04..0.3),
+                );
+                let cx =
+                    rng.random_range((-hl + sx / 2.0)..(hl - sx / 2.0).max(-hl + sx / 2.0 + 1e-6));
+                let cy =
+                    rng.random_range((-hd + sy / 2.0)..(hd - sy / 2.0).max(-hd + sy / 2.0 + 1e-6));
                 parts.push(BoxPart::new(
                     [cx - sx / 2.0, cy - sy / 2.0, h],
                     [cx + sx / 2.0, cy + sy / 2.0, h + sz],
@@ -115,12 +178,27 @@ pub fn parts(desc: &FurnitureDescription, index: usize, room_height_m: f64) -> V
         }
         FurnitureKind::Kitchenette => {
             let counter = 0.04;
-            parts.push(BoxPart::new([-hl, -hd, h - counter], [hl, hd, h], Table, Other));
-            parts.push(BoxPart::new([-hl, -hd + 0.05, 0.0], [hl, hd, h - counter], Cabinet, Cabinet));
+            parts.push(BoxPart::new(
+                [-hl, -hd, h - counter],
+                [hl, hd, h],
+                Table,
+                Other,
+            ));
+            parts.push(BoxPart::new(
+                [-hl, -hd + 0.05, 0.0],
+                [hl, hd, h - counter],
+                Cabinet,
+                Cabinet,
+            ));
             // Wall cabinets above the counter, against the back.
             let (z0, z1) = (1.45, 2.15_f64.min(room_height_m - 0.05));
             if z1 > z0 {
-                parts.push(BoxPart::new([-hl, hd - 0.35, z0], [hl, hd, z1], Cabinet, Cabinet));
+                parts.push(BoxPart::new(
+                    [-hl, hd - 0.35, z0],
+                    [hl, hd, z1],
+                    Cabinet,
+                    Cabinet,
+                ));
             }
         }
         FurnitureKind::Box => {
@@ -135,7 +213,13 @@ mod tests {
     use super::*;
 
     fn desc(kind: FurnitureKind) -> FurnitureDescription {
-        FurnitureDescription { kind, at: [0.0, 0.0], yaw_deg: 0.0, size: None, clutter: None }
+        FurnitureDescription {
+            kind,
+            at: [0.0, 0.0],
+            yaw_deg: 0.0,
+            size: None,
+            clutter: None,
+        }
     }
 
     #[test]
@@ -144,7 +228,11 @@ mod tests {
         assert_eq!(p.len(), 5);
         assert_eq!(p[0].top, SurfaceLabel::Table);
         assert!((p[0].max[2] - 0.74).abs() < 1e-12);
-        assert!(p[1..].iter().all(|leg| leg.min[2] == 0.0 && (leg.max[2] - 0.71).abs() < 1e-12));
+        assert!(
+            p[1..]
+                .iter()
+                .all(|leg| leg.min[2] == 0.0 && (leg.max[2] - 0.71).abs() < 1e-12)
+        );
     }
 
     #[test]

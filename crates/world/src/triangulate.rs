@@ -11,7 +11,11 @@ pub fn triangulate(vertices: &[Point2]) -> Vec<[usize; 3]> {
         return Vec::new();
     }
     let ccw = hybridmap_geometry::Polygon2::new(vertices.to_vec()).signed_area() > 0.0;
-    let mut remaining: Vec<usize> = if ccw { (0..n).collect() } else { (0..n).rev().collect() };
+    let mut remaining: Vec<usize> = if ccw {
+        (0..n).collect()
+    } else {
+        (0..n).rev().collect()
+    };
     let mut triangles = Vec::with_capacity(n - 2);
     let cross = |a: Point2, b: Point2, c: Point2| (b - a).perp(&(c - a));
     let mut guard = 0;
@@ -20,7 +24,11 @@ pub fn triangulate(vertices: &[Point2]) -> Vec<[usize; 3]> {
         let m = remaining.len();
         let mut clipped = false;
         for i in 0..m {
-            let (ia, ib, ic) = (remaining[(i + m - 1) % m], remaining[i], remaining[(i + 1) % m]);
+            let (ia, ib, ic) = (
+                remaining[(i + m - 1) % m],
+                remaining[i],
+                remaining[(i + 1) % m],
+            );
             let (a, b, c) = (vertices[ia], vertices[ib], vertices[ic]);
             if cross(a, b, c) <= 1e-12 {
                 continue; // reflex or flat corner: not an ear
@@ -42,7 +50,11 @@ pub fn triangulate(vertices: &[Point2]) -> Vec<[usize; 3]> {
         if !clipped {
             // Only collinear runs are left: drop a flat vertex and go on.
             let flat = (0..m).find(|&i| {
-                let (a, b, c) = (remaining[(i + m - 1) % m], remaining[i], remaining[(i + 1) % m]);
+                let (a, b, c) = (
+                    remaining[(i + m - 1) % m],
+                    remaining[i],
+                    remaining[(i + 1) % m],
+                );
                 cross(vertices[a], vertices[b], vertices[c]).abs() <= 1e-12
             });
             match flat {
@@ -67,7 +79,9 @@ mod tests {
     use super::*;
 
     fn area(v: &[Point2], tris: &[[usize; 3]]) -> f64 {
-        tris.iter().map(|t| 0.5 * (v[t[1]] - v[t[0]]).perp(&(v[t[2]] - v[t[0]]))).sum()
+        tris.iter()
+            .map(|t| 0.5 * (v[t[1]] - v[t[0]]).perp(&(v[t[2]] - v[t[0]])))
+            .sum()
     }
 
     #[test]

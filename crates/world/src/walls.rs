@@ -21,7 +21,12 @@ impl WallBox {
     /// The wall's footprint as a rectangle in plan.
     pub fn footprint(&self) -> Polygon2 {
         let n = left_normal(&self.centre) * (self.thickness_m / 2.0);
-        Polygon2::new(vec![self.centre.a - n, self.centre.b - n, self.centre.b + n, self.centre.a + n])
+        Polygon2::new(vec![
+            self.centre.a - n,
+            self.centre.b - n,
+            self.centre.b + n,
+            self.centre.a + n,
+        ])
     }
 }
 
@@ -63,6 +68,11 @@ pub struct WallContext<'a> {
 
 const PROBE_M: f64 = 0.03;
 
+/// An interval `[s0, s1]` of a face: what is in front of it (`None` where another wall
+/// covers it, else the room if any), and the bottom of the face (`None` where it is open to
+/// the ceiling).
+type Piece = (f64, f64, Option<Option<u32>>, Option<f64>);
+
 fn left_normal(s: &Segment2) -> Vector2 {
     let d = s.direction();
     Vector2::new(-d.y, d.x)
@@ -70,7 +80,10 @@ fn left_normal(s: &Segment2) -> Vector2 {
 
 impl WallContext<'_> {
     fn inside_other_wall(&self, p: &Point2, this: usize) -> bool {
-        self.walls.iter().enumerate().any(|(i, w)| i != this && w.footprint().contains(p))
+        self.walls
+            .iter()
+            .enumerate()
+            .any(|(i, w)| i != this && w.footprint().contains(p))
     }
 
     /// What lies in front of a point just outside a wall face: `None` where another wall
@@ -79,7 +92,12 @@ impl WallContext<'_> {
         if self.inside_other_wall(p, this) {
             return None;
         }
-        Some(self.rooms.iter().find(|(_, poly)| poly.contains(p)).map(|(id, _)| *id))
+        Some(
+            self.rooms
+                .iter()
+                .find(|(_, poly)| poly.contains(p))
+                .map(|(id, _)| *id),
+        )
     }
 
     /// Cuts wall `index` with its gaps into faces.
@@ -100,7 +118,8 @@ impl WallContext<'_> {
             for g in gaps {
                 cuts.extend([g.s0, g.s1]);
             }
-            let mut boundaries: Vec<Segment2> = self.rooms.iter().flat_map(|(_, p)| p.edges()).collect();
+            let mut boundaries: Vec<Segment2> =
+                self.rooms.iter().flat_map(|(_, p)| p.edges()).collect();
             for (i, w) in self.walls.iter().enumerate() {
                 if i != index {
                     boundaries.extend(w.footprint().edges());
@@ -118,8 +137,7 @@ impl WallContext<'_> {
 
             // Classify each elementary interval: room in front and the bottom of the face.
             let probe = n_left * (side * (half + PROBE_M));
-            // (s0, s1, what is in front, bottom of the face or None where open to the ceiling)
-            let mut pieces: Vec<(f64, f64, Option<Option<u32>>, Option<f64>)> = Vec::new();
+            let mut pieces: Vec<Piece> = Vec::new();
             for w in cuts.windows(2) {
                 let (s0, s1) = (w[0], w[1]);
                 let mid = (s0 + s1) / 2.0;
@@ -133,7 +151,9 @@ impl WallContext<'_> {
             // Runs of pieces with the same room and no full-height opening make one face.
             let mut run: Vec<(f64, f64, f64)> = Vec::new();
             let mut run_room: Option<Option<u32>> = None;
-            let flush = |run: &mut Vec<(f64, f64, f64)>, room: Option<Option<u32>>, faces: &mut Vec<Face>| {
+            let flush = |run: &mut Vec<(f64, f64, f64)>,
+                         room: Option<Option<u32>>,
+                         faces: &mut Vec<Face>| {
                 if !run.is_empty() {
                     faces.push(wall_face(&face_line, run, z1, side, n_left, room.flatten()));
                     run.clear();
@@ -162,7 +182,12 @@ impl WallContext<'_> {
             let c = wall.centre.a + dir * s;
             let (p, q) = (c - n_left * half, c + n_left * half);
             quad_face(
-                [Point3::new(p.x, p.y, z0), Point3::new(q.x, q.y, z0), Point3::new(q.x, q.y, z_top), Point3::new(p.x, p.y, z_top)],
+                [
+                    Point3::new(p.x, p.y, z0),
+                    Point3::new(q.x, q.y, z0),
+                    Point3::new(q.x, q.y, z_top),
+                    Point3::new(p.x, p.y, z_top),
+                ],
                 outward,
                 SurfaceLabel::Other,
                 None,
@@ -191,7 +216,11 @@ impl WallContext<'_> {
         }
         for (s, outward) in [(0.0, -dir), (length, dir)] {
             let probe = wall.centre.a + dir * s + outward * PROBE_M;
-            if !self.inside_other_wall(&probe, index) && !gaps.iter().any(|g| (g.s0 - s).abs() < 1e-9 || (g.s1 - s).abs() < 1e-9) {
+            if !self.inside_other_wall(&probe, index)
+                && !gaps
+                    .iter()
+                    .any(|g| (g.s0 - s).abs() < 1e-9 || (g.s1 - s).abs() < 1e-9)
+            {
                 let mut cap = across(s, z1, Vector3::new(outward.x, outward.y, 0.0));
                 cap.room = self.room_at(&probe, index).flatten();
                 faces.push(cap);
@@ -202,7 +231,14 @@ impl WallContext<'_> {
 }
 
 /// One long face of a wall from a run of pieces `(s0, s1, bottom_z)` up to `top_z`.
-fn wall_face(line: &Segment2, run: &[(f64, f64, f64)], top_z: f64, side: f64, n_left: Vector2, room: Option<u32>) -> Face {
+fn wall_face(
+    line: &Segment2,
+    run: &[(f64, f64, f64)],
+    top_z: f64,
+    side: f64,
+    n_left: Vector2,
+    room: Option<u32>,
+) -> Face {
     let dir = line.direction();
     let at = |s: f64, z: f64| {
         let p = line.a + dir * s;
@@ -223,9 +259,17 @@ fn wall_face(line: &Segment2, run: &[(f64, f64, f64)], top_z: f64, side: f64, n_
     let normal = Vector3::new(n_left.x, n_left.y, 0.0) * side;
     let triangles = run
         .iter()
-        .flat_map(|&(s0, s1, b)| quad_triangles([at(s0, b), at(s1, b), at(s1, top_z), at(s0, top_z)]))
+        .flat_map(|&(s0, s1, b)| {
+            quad_triangles([at(s0, b), at(s1, b), at(s1, top_z), at(s0, top_z)])
+        })
         .collect();
-    Face { polygon: orient(outline, &normal), normal, triangles, label: SurfaceLabel::Wall, room }
+    Face {
+        polygon: orient(outline, &normal),
+        normal,
+        triangles,
+        label: SurfaceLabel::Wall,
+        room,
+    }
 }
 
 /// The two triangles of a planar quad given in order around it.
@@ -234,7 +278,12 @@ pub fn quad_triangles(c: [Point3; 4]) -> [[Point3; 3]; 2] {
 }
 
 /// A quad face with its outline oriented to `normal`.
-pub fn quad_face(corners: [Point3; 4], normal: Vector3, label: SurfaceLabel, room: Option<u32>) -> Face {
+pub fn quad_face(
+    corners: [Point3; 4],
+    normal: Vector3,
+    label: SurfaceLabel,
+    room: Option<u32>,
+) -> Face {
     Face {
         polygon: orient(corners.to_vec(), &normal),
         normal,
@@ -249,7 +298,11 @@ pub fn newell_normal(polygon: &[Point3]) -> Vector3 {
     let n = polygon.len();
     (0..n).fold(Vector3::zeros(), |acc, i| {
         let (p, q) = (polygon[i], polygon[(i + 1) % n]);
-        acc + Vector3::new((p.y - q.y) * (p.z + q.z), (p.z - q.z) * (p.x + q.x), (p.x - q.x) * (p.y + q.y))
+        acc + Vector3::new(
+            (p.y - q.y) * (p.z + q.z),
+            (p.z - q.z) * (p.x + q.x),
+            (p.x - q.x) * (p.y + q.y),
+        )
     })
 }
 
@@ -267,21 +320,54 @@ mod tests {
 
     #[test]
     fn a_door_cuts_a_u_shaped_face_with_jambs_and_lintel() {
-        let walls = [WallBox { centre: Segment2::new(Point2::new(-0.05, 0.0), Point2::new(4.05, 0.0)), thickness_m: 0.1 }];
-        let rooms = [(1, Polygon2::rectangle(0.0, 0.0, 4.0, 3.0)), (2, Polygon2::rectangle(0.0, -3.0, 4.0, 0.0))];
-        let ctx = WallContext { walls: &walls, rooms: &rooms, z_range: (0.0, 2.5) };
-        let faces = ctx.faces(0, &[Gap { s0: 1.55, s1: 2.45, height_m: Some(2.0) }]);
+        let walls = [WallBox {
+            centre: Segment2::new(Point2::new(-0.05, 0.0), Point2::new(4.05, 0.0)),
+            thickness_m: 0.1,
+        }];
+        let rooms = [
+            (1, Polygon2::rectangle(0.0, 0.0, 4.0, 3.0)),
+            (2, Polygon2::rectangle(0.0, -3.0, 4.0, 0.0)),
+        ];
+        let ctx = WallContext {
+            walls: &walls,
+            rooms: &rooms,
+            z_range: (0.0, 2.5),
+        };
+        let faces = ctx.faces(
+            0,
+            &[Gap {
+                s0: 1.55,
+                s1: 2.45,
+                height_m: Some(2.0),
+            }],
+        );
         // Each side: the part in front of its room and the two ends outside any room.
-        let wall_faces: Vec<_> = faces.iter().filter(|f| f.label == SurfaceLabel::Wall && f.room.is_some()).collect();
+        let wall_faces: Vec<_> = faces
+            .iter()
+            .filter(|f| f.label == SurfaceLabel::Wall && f.room.is_some())
+            .collect();
         assert_eq!(wall_faces.len(), 2);
-        assert_eq!(faces.iter().filter(|f| f.label == SurfaceLabel::Wall).count(), 6);
+        assert_eq!(
+            faces
+                .iter()
+                .filter(|f| f.label == SurfaceLabel::Wall)
+                .count(),
+            6
+        );
         for f in &wall_faces {
             assert_eq!(f.polygon.len(), 8, "U shape: {:?}", f.polygon);
-            let area: f64 = f.triangles.iter().map(|t| (t[1] - t[0]).cross(&(t[2] - t[0])).norm() / 2.0).sum();
+            let area: f64 = f
+                .triangles
+                .iter()
+                .map(|t| (t[1] - t[0]).cross(&(t[2] - t[0])).norm() / 2.0)
+                .sum();
             assert!((area - (4.0 * 2.5 - 0.9 * 2.0)).abs() < 1e-9);
             assert!((newell_normal(&f.polygon).normalize() - f.normal).norm() < 1e-9);
         }
-        let front = wall_faces.iter().find(|f| f.normal.y > 0.0).expect("a face towards +y");
+        let front = wall_faces
+            .iter()
+            .find(|f| f.normal.y > 0.0)
+            .expect("a face towards +y");
         assert_eq!(front.room, Some(1));
         // Two jambs, a lintel underside and two free wall ends.
         assert_eq!(faces.len() - 6, 5);
@@ -289,11 +375,28 @@ mod tests {
 
     #[test]
     fn a_full_height_opening_splits_the_faces() {
-        let walls = [WallBox { centre: Segment2::new(Point2::new(0.0, 0.0), Point2::new(6.0, 0.0)), thickness_m: 0.1 }];
+        let walls = [WallBox {
+            centre: Segment2::new(Point2::new(0.0, 0.0), Point2::new(6.0, 0.0)),
+            thickness_m: 0.1,
+        }];
         let rooms = [(1, Polygon2::rectangle(0.0, 0.0, 6.0, 3.0))];
-        let ctx = WallContext { walls: &walls, rooms: &rooms, z_range: (0.0, 2.5) };
-        let faces = ctx.faces(0, &[Gap { s0: 2.0, s1: 4.0, height_m: None }]);
-        let walls_up: Vec<_> = faces.iter().filter(|f| f.label == SurfaceLabel::Wall && f.room == Some(1)).collect();
+        let ctx = WallContext {
+            walls: &walls,
+            rooms: &rooms,
+            z_range: (0.0, 2.5),
+        };
+        let faces = ctx.faces(
+            0,
+            &[Gap {
+                s0: 2.0,
+                s1: 4.0,
+                height_m: None,
+            }],
+        );
+        let walls_up: Vec<_> = faces
+            .iter()
+            .filter(|f| f.label == SurfaceLabel::Wall && f.room == Some(1))
+            .collect();
         assert_eq!(walls_up.len(), 2);
     }
 }
