@@ -1,4 +1,5 @@
-//! Geometry shared by every hybridmap stage: SE(2) poses, planes, 2D segments and polygons.
+//! Geometry shared by every hybridmap stage: SE(2) poses, planes, 2D segments and polygons,
+//! and the progress-reporting trait the long-running stages take.
 //!
 //! Frames follow REP-103: x forward, y left, z up; metres and radians. A transform that maps
 //! coordinates of frame `b` into frame `a` is named `a_from_b`, so chains read right to left:
@@ -8,6 +9,7 @@ mod angle;
 mod plane;
 mod polygon;
 mod pose2;
+mod progress;
 mod segment;
 
 pub use angle::{angle_diff, normalize_angle};
@@ -15,6 +17,7 @@ pub use nalgebra;
 pub use plane::Plane;
 pub use polygon::Polygon2;
 pub use pose2::Pose2;
+pub use progress::{NoProgress, Progress};
 pub use segment::Segment2;
 
 /// A 2D point in metres.

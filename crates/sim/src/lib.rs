@@ -23,9 +23,10 @@ mod tour;
 pub use config::{
     MotionConfig, OdometryNoise, PlanarScannerConfig, RotatingScannerConfig, SimConfig,
 };
+pub use hybridmap_geometry::{NoProgress, Progress};
 pub use odometry::Odometer;
 pub use planar_scanner::{LaserSide, PlanarScan};
 pub use raycast::{Hit, RayCaster};
 pub use rotating_scanner::ScanStop;
-pub use simulate::{NoProgress, Progress, SimError, SimulatedRun, simulate};
+pub use simulate::{SimError, SimulatedRun, simulate};
 pub use tour::{Motion, Tour, TourError, plan_tour};

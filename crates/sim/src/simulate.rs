@@ -7,25 +7,9 @@ use crate::raycast::RayCaster;
 use crate::rng;
 use crate::rotating_scanner::{self, ScanStop};
 use crate::tour::{Tour, TourError, plan_tour};
-use hybridmap_geometry::Pose2;
+use hybridmap_geometry::{Pose2, Progress};
 use hybridmap_world::World;
 use rayon::prelude::*;
-
-/// Reports the progress of long work; the command line draws it, libraries only call it.
-pub trait Progress: Sync {
-    /// A stage of `total` units begins.
-    fn stage(&self, name: &str, total: u64);
-    /// `n` more units of the current stage are done.
-    fn advance(&self, n: u64);
-}
-
-/// Progress that goes nowhere.
-pub struct NoProgress;
-
-impl Progress for NoProgress {
-    fn stage(&self, _: &str, _: u64) {}
-    fn advance(&self, _: u64) {}
-}
 
 /// Why a simulation could not run.
 #[derive(Debug, thiserror::Error)]

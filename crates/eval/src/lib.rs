@@ -1,0 +1,5 @@
+//! Evaluation against ground truth, one measure per file.
+
+mod trajectory;
+
+pub use trajectory::{EvalError, TrajectoryErrors, evaluate_trajectory};

@@ -1,0 +1,81 @@
+//! Settings of the filter, with defaults that need no tuning for indoor laser logs.
+
+use serde::{Deserialize, Serialize};
+
+/// Everything the filter takes besides its input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SlamConfig {
+    /// Number of particles.
+    pub particles: usize,
+    /// Grid cell size, metres.
+    pub resolution_m: f64,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Distance driven that triggers an update, metres.
+    pub update_distance_m: f64,
+    /// Rotation that triggers an update, radians.
+    pub update_angle_rad: f64,
+    /// Beams used for matching and weighting, about: every n-th beam is taken so that about
+    /// this many remain.
+    pub match_beams: usize,
+    /// Readings beyond this are not used, metres.
+    pub max_range_m: f64,
+    /// Motion noise: rotation from rotation (rad/rad).
+    pub alpha_rot_rot: f64,
+    /// Motion noise: rotation from translation (rad/m).
+    pub alpha_rot_trans: f64,
+    /// Motion noise: translation from translation (m/m).
+    pub alpha_trans_trans: f64,
+    /// Motion noise: translation from rotation (m/rad).
+    pub alpha_trans_rot: f64,
+    /// Standard deviation of the matching score's Gaussian, metres.
+    pub match_sigma_m: f64,
+    /// Standard deviation of the likelihood's Gaussian, metres.
+    pub likelihood_sigma_m: f64,
+    /// Log-likelihood of a beam that matches nothing (bounds the effect of clutter).
+    pub no_hit_log_likelihood: f64,
+    /// Smoothing of the weights: the log-likelihood is divided by this (beams are not
+    /// independent; this keeps one scan from deciding alone).
+    pub weight_gain: f64,
+    /// Resample when the effective sample size falls below this fraction of the particles.
+    pub resample_threshold: f64,
+    /// First linear step of the matcher's hill climbing, metres.
+    pub match_linear_step_m: f64,
+    /// First angular step of the matcher's hill climbing, radians.
+    pub match_angular_step_rad: f64,
+    /// Times the matcher halves its steps.
+    pub match_refinements: usize,
+    /// A cell is occupied when its hit ratio exceeds this.
+    pub occupied_ratio: f64,
+    /// Re-match every logged scan against the final map for the output trajectory.
+    pub refine_trajectory: bool,
+}
+
+impl Default for SlamConfig {
+    fn default() -> Self {
+        SlamConfig {
+            particles: 30,
+            resolution_m: 0.035,
+            seed: 1,
+            update_distance_m: 0.25,
+            update_angle_rad: 0.2,
+            match_beams: 240,
+            max_range_m: 20.0,
+            alpha_rot_rot: 0.1,
+            alpha_rot_trans: 0.1,
+            alpha_trans_trans: 0.1,
+            alpha_trans_rot: 0.05,
+            match_sigma_m: 0.05,
+            likelihood_sigma_m: 0.075,
+            no_hit_log_likelihood: -0.5,
+            weight_gain: 3.0,
+            resample_threshold: 0.5,
+            match_linear_step_m: 0.03,
+            match_angular_step_rad: 0.03,
+            match_refinements: 5,
+            occupied_ratio: 0.25,
+            refine_trajectory: false,
+        }
+    }
+}

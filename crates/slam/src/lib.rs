@@ -1,0 +1,28 @@
+//! Grid SLAM: the paper's section 2.
+//!
+//! A Rao-Blackwellized particle filter in the manner of GMapping and DP-SLAM: each particle
+//! carries a pose, a weight, its own occupancy grid and its path. The pipeline ([`run_slam`])
+//! for every update (the robot moved far enough since the last one):
+//!
+//! 1. sample each particle's pose from the odometry motion model;
+//! 2. improve it by scan matching against the particle's own map (the proposal);
+//! 3. weigh it by the likelihood of the scans at the matched pose, robust to clutter;
+//! 4. integrate the front and rear scans into its map by ray casting;
+//! 5. resample when the effective sample size falls below a threshold.
+//!
+//! Maps are tiled and copy-on-write: particles that share an ancestor share every tile
+//! neither has written since, so a hundred particles cost little more than one.
+
+mod config;
+mod grid;
+mod motion_model;
+mod observation;
+mod particle_filter;
+mod path;
+mod pipeline;
+mod scan_matcher;
+
+pub use config::SlamConfig;
+pub use grid::{Cell, Grid};
+pub use observation::{Observation, RangeScan, ScanPoints};
+pub use pipeline::{SlamError, SlamResult, SlamStats, run_slam};

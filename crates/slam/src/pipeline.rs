@@ -1,0 +1,162 @@
+//! The SLAM pipeline over a whole log.
+
+use crate::config::SlamConfig;
+use crate::grid::Grid;
+use crate::observation::{Observation, RangeScan};
+use crate::particle_filter::ParticleFilter;
+use crate::{path, scan_matcher};
+use hybridmap_geometry::{Pose2, Progress, angle_diff};
+use rayon::prelude::*;
+
+/// Why SLAM could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SlamError {
+    /// The input holds no scan of the main laser.
+    #[error("the log holds no laser scans to map with")]
+    NoScans,
+    /// A setting is out of range.
+    #[error("invalid setting: {0}")]
+    Config(String),
+}
+
+/// Figures of a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SlamStats {
+    /// Scans consumed (every laser).
+    pub scans: usize,
+    /// Filter updates.
+    pub updates: usize,
+    /// Resamplings.
+    pub resamples: usize,
+    /// Bytes of all particles' map tiles at the end, shared tiles counted once.
+    pub map_bytes: usize,
+}
+
+/// The result: the best particle's map and path.
+pub struct SlamResult {
+    /// The best particle's map.
+    pub map: Grid,
+    /// One pose per primary scan, `(timestamp, map_from_robot)`, in log order.
+    pub trajectory: Vec<(f64, Pose2)>,
+    /// Figures.
+    pub stats: SlamStats,
+}
+
+/// Maps and localizes over `scans` (in log order). The map frame is the odometry frame at
+/// the first scan.
+pub fn run_slam(
+    scans: &[RangeScan],
+    cfg: &SlamConfig,
+    progress: &dyn Progress,
+) -> Result<SlamResult, SlamError> {
+    if cfg.particles == 0
+        || !(cfg.resolution_m.is_finite() && cfg.resolution_m > 0.0 && cfg.resolution_m <= 1.0)
+    {
+        return Err(SlamError::Config(format!(
+            "{} particles at {} m cells",
+            cfg.particles, cfg.resolution_m
+        )));
+    }
+    let primary: Vec<usize> = (0..scans.len()).filter(|&i| scans[i].primary).collect();
+    let Some(&first) = primary.first() else {
+        return Err(SlamError::NoScans);
+    };
+    let mut filter = ParticleFilter::new(cfg, scans[first].odom_pose);
+    progress.stage("grid SLAM", scans.len() as u64);
+
+    // (scan index, odometry pose) of every update.
+    let mut updates: Vec<(usize, Pose2)> = Vec::new();
+    let mut last_secondary: Option<usize> = None;
+    for (i, scan) in scans.iter().enumerate() {
+        if i % 256 == 0 {
+            progress.advance(256.min(scans.len() - i) as u64);
+        }
+        if !scan.primary {
+            last_secondary = Some(i);
+            continue;
+        }
+        let due = match updates.last() {
+            None => true,
+            Some((_, o)) => {
+                let d = o.delta_to(&scan.odom_pose);
+                d.x.hypot(d.y) >= cfg.update_distance_m
+                    || angle_diff(scan.odom_pose.theta, o.theta).abs() >= cfg.update_angle_rad
+            }
+        };
+        if !due {
+            continue;
+        }
+        // The rear scan nearest in time, if recent, joins the front one.
+        let mut others = Vec::new();
+        let next_secondary = scans[i + 1..]
+            .iter()
+            .take(4)
+            .position(|s| !s.primary)
+            .map(|k| i + 1 + k);
+        let candidates = [last_secondary, next_secondary];
+        if let Some(j) = candidates.iter().flatten().min_by(|a, b| {
+            (scans[**a].timestamp_s - scan.timestamp_s)
+                .abs()
+                .total_cmp(&(scans[**b].timestamp_s - scan.timestamp_s).abs())
+        }) {
+            if (scans[*j].timestamp_s - scan.timestamp_s).abs() <= 0.2 {
+                others.push(&scans[*j]);
+            }
+        }
+        let obs = Observation::combine(scan, &others, cfg.max_range_m, cfg.match_beams);
+        let from = updates.last().map_or(scan.odom_pose, |(_, o)| *o);
+        filter.update(&from, &scan.odom_pose, &obs);
+        updates.push((i, scan.odom_pose));
+    }
+
+    let best = filter.best();
+    let best_path = path::collect(&best.path);
+    let map = best.map.clone();
+    let stats = SlamStats {
+        scans: scans.len(),
+        updates: filter.updates,
+        resamples: filter.resamples,
+        map_bytes: filter.map_memory_bytes(),
+    };
+
+    // Every primary scan: the pose of the last update before it, moved on by odometry.
+    let mut guesses = Vec::with_capacity(primary.len());
+    let mut u = 0;
+    for &k in &primary {
+        while u + 1 < updates.len() && updates[u + 1].0 <= k {
+            u += 1;
+        }
+        let (_, odom_at_update) = updates[u];
+        let pose_at_update = best_path.get(u).map_or(odom_at_update, |p| p.1);
+        guesses.push((
+            k,
+            pose_at_update * odom_at_update.delta_to(&scans[k].odom_pose),
+        ));
+    }
+    let trajectory = if cfg.refine_trajectory {
+        progress.stage("refine path", guesses.len() as u64);
+        guesses
+            .par_iter()
+            .map(|&(k, guess)| {
+                let obs = Observation::combine(&scans[k], &[], cfg.max_range_m, cfg.match_beams);
+                let (pose, fit) = scan_matcher::optimize(&map, &guess, &obs.matched, cfg);
+                let pose = if fit.matched * 2 >= obs.matched.len() && obs.matched.len() >= 20 {
+                    pose
+                } else {
+                    guess
+                };
+                (scans[k].timestamp_s, pose)
+            })
+            .collect()
+    } else {
+        guesses
+            .iter()
+            .map(|&(k, p)| (scans[k].timestamp_s, p))
+            .collect()
+    };
+    Ok(SlamResult {
+        map,
+        trajectory,
+        stats,
+    })
+}

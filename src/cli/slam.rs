@@ -1,0 +1,109 @@
+//! `hybridmap slam`: grid SLAM over a CARMEN log; writes the map and the trajectory.
+
+use super::progress::Bars;
+use anyhow::{Context, Result};
+use hybridmap::laser_log::range_scans;
+use hybridmap::maps::occupancy_map;
+use hybridmap_formats::carmen::{ParseMode, read_log};
+use hybridmap_formats::map_server::{write_map, write_png};
+use hybridmap_formats::tum::{StampedPose, write_tum};
+use hybridmap_slam::{SlamConfig, SlamResult, run_slam};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of `hybridmap slam`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The CARMEN log (`.clf`, `.log`, optionally `.gz`); FLASER scans give the poses, RLASER
+    /// scans join them.
+    #[arg(value_name = "LOG")]
+    pub log: PathBuf,
+    /// Output folder: map.pgm, map.yaml, map.png, trajectory.tum.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Number of particles [default: 30].
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// Grid cell size, metres [default: 0.035].
+    #[arg(long, value_name = "M")]
+    pub resolution: Option<f64>,
+    /// Seed of every random draw; same log and seed, same map and trajectory [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Filter settings (TOML with the fields of `hybridmap_slam::SlamConfig`; missing ones keep
+    /// their defaults; the flags above override it).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+}
+
+/// Runs SLAM on a log file and writes its outputs into `out`; returns the result and the
+/// seconds the filter took.
+pub fn slam_log(log_path: &Path, cfg: &SlamConfig, out: &Path) -> Result<(SlamResult, f64)> {
+    let log = read_log(log_path, ParseMode::Lenient)?;
+    for w in &log.warnings {
+        eprintln!("warning: skipped a malformed line: {w}");
+    }
+    let input = range_scans(&log);
+    for (line, why) in &input.skipped {
+        eprintln!("warning: {} line {line}: {why}", log_path.display());
+    }
+    let bars = Bars::new();
+    let started = Instant::now();
+    let result = run_slam(&input.scans, cfg, &bars)
+        .with_context(|| format!("grid SLAM on {}", log_path.display()))?;
+    let seconds = started.elapsed().as_secs_f64();
+    bars.finish();
+
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let map = occupancy_map(&result.map, cfg.occupied_ratio);
+    write_map(&out.join("map.yaml"), &map)?;
+    write_png(&out.join("map.png"), &map)?;
+    let poses: Vec<StampedPose> = result
+        .trajectory
+        .iter()
+        .map(|(t, p)| StampedPose::from_planar(*t, *p))
+        .collect();
+    write_tum(&out.join("trajectory.tum"), &poses)?;
+    Ok((result, seconds))
+}
+
+/// Runs `hybridmap slam`.
+pub fn run(args: &Args) -> Result<()> {
+    let base = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+        }
+        None => SlamConfig::default(),
+    };
+    let cfg = SlamConfig {
+        particles: args.particles.unwrap_or(base.particles),
+        resolution_m: args.resolution.unwrap_or(base.resolution_m),
+        seed: args.seed.unwrap_or(base.seed),
+        ..base
+    };
+    let (result, seconds) = slam_log(&args.log, &cfg, &args.out)?;
+    let s = &result.stats;
+    println!(
+        "scans        {} ({} filter updates, {} resamplings)",
+        s.scans, s.updates, s.resamples
+    );
+    println!(
+        "particles    {} at {} m cells",
+        cfg.particles, cfg.resolution_m
+    );
+    println!(
+        "time         {seconds:.2} s, {:.0} scans/s",
+        s.scans as f64 / seconds.max(1e-9)
+    );
+    println!(
+        "map memory   {:.1} MiB of tiles over all particles",
+        s.map_bytes as f64 / (1 << 20) as f64
+    );
+    println!(
+        "written      {}/{{map.pgm, map.yaml, map.png, trajectory.tum}}",
+        args.out.display()
+    );
+    Ok(())
+}
