@@ -4,16 +4,25 @@ use super::progress::Bars;
 use anyhow::{Context, Result};
 use hybridmap::run_dir::{RunSummary, write_run};
 use hybridmap_sim::{SimConfig, SimulatedRun, simulate};
-use hybridmap_world::{EMBEDDED_WORLDS, World, embedded_world};
+use hybridmap_world::{EMBEDDED_WORLDS, FloorPlan, World, embedded_world, world_from_floor_plan};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Options of `hybridmap simulate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The world: the name of an embedded world (`office`) or a world file (`.toml`).
-    #[arg(long, default_value = "office", value_name = "office|FILE.toml")]
+    /// The world: the name of an embedded world (`office`), a world file (`.toml`), or a floor
+    /// plan to extrude into walls: a ROS map (`.yaml`) or an image (`.png`, `.pgm`; pixels of
+    /// at least 250 are free, all others solid).
+    #[arg(
+        long,
+        default_value = "office",
+        value_name = "office|FILE.toml|MAP.yaml|PLAN.png"
+    )]
     pub world: String,
+    /// Pixel size of a floor-plan image given as the world, metres.
+    #[arg(long, default_value_t = 0.05, value_name = "M")]
+    pub plan_resolution: f64,
     /// Seed of every random draw (sensor noise, odometry drift); same seed, same run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -31,8 +40,9 @@ pub struct Args {
     pub force: bool,
 }
 
-/// Loads an embedded world by name or a world file by path.
-pub fn load_world(spec: &str) -> Result<World> {
+/// Loads an embedded world by name, a world file, or a floor plan (map_server YAML or image)
+/// extruded into walls.
+pub fn load_world(spec: &str, plan_resolution_m: f64) -> Result<World> {
     if let Some(text) = embedded_world(spec) {
         return Ok(World::from_toml(text, spec)?);
     }
@@ -42,6 +52,50 @@ pub fn load_world(spec: &str) -> Result<World> {
             "world '{spec}' is neither an embedded world ({}) nor an existing file",
             EMBEDDED_WORLDS.join(", ")
         );
+    }
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "plan".into());
+    if extension == "yaml" || extension == "yml" {
+        let map = hybridmap_formats::map_server::read_map(path)?;
+        // map_server rows start at the bottom; plans are read top row first.
+        let pixels: Vec<u8> = (0..map.height)
+            .rev()
+            .flat_map(|r| {
+                map.cells[r * map.width..(r + 1) * map.width]
+                    .iter()
+                    .map(|&c| if c == 0 { 255 } else { 0 })
+            })
+            .collect();
+        let plan = FloorPlan {
+            width: map.width,
+            height: map.height,
+            pixels: &pixels,
+            resolution_m: map.resolution_m,
+            free_threshold: 250,
+        };
+        return Ok(world_from_floor_plan(&name, &plan, 2.8));
+    }
+    if extension == "png" || extension == "pgm" {
+        if !(plan_resolution_m.is_finite() && plan_resolution_m > 0.0) {
+            anyhow::bail!(
+                "--plan-resolution must be a positive number of metres, not {plan_resolution_m}"
+            );
+        }
+        let (width, height, pixels) = hybridmap_formats::map_server::read_grayscale(path)?;
+        let plan = FloorPlan {
+            width,
+            height,
+            pixels: &pixels,
+            resolution_m: plan_resolution_m,
+            free_threshold: 250,
+        };
+        return Ok(world_from_floor_plan(&name, &plan, 2.8));
     }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read the world file {}", path.display()))?;
@@ -111,7 +165,7 @@ pub fn print_summary(world: &World, run: &SimulatedRun, summary: &RunSummary, si
 
 /// Runs `hybridmap simulate`.
 pub fn run(args: &Args) -> Result<()> {
-    let world = load_world(&args.world)?;
+    let world = load_world(&args.world, args.plan_resolution)?;
     let cfg = config(args)?;
     let (summary, run, sim_s) = simulate_to(&world, &cfg, &args.out, args.force)?;
     print_summary(&world, &run, &summary, sim_s);

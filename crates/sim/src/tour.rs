@@ -416,6 +416,20 @@ pub fn plan_tour(
                 *scan,
             ));
         }
+    } else if let Some(spacing) = world.coverage_spacing_m {
+        let start = world
+            .start
+            .map(|p| p.translation())
+            .or_else(|| most_open(&grid))
+            .unwrap_or_else(Point2::origin);
+        for p in coverage_stops(&grid, &start, spacing, cfg) {
+            stops.push((
+                world.rooms.first().map_or(0, |r| r.id),
+                "floor".into(),
+                p,
+                false,
+            ));
+        }
     } else {
         for room in &world.rooms {
             if room.scan_stops.is_empty() {
@@ -576,6 +590,40 @@ pub fn plan_tour(
         duration_s: t,
         length_m,
     })
+}
+
+/// The cell of largest clearance in the whole grid (the first of them).
+fn most_open(grid: &Grid) -> Option<Point2> {
+    let mut best: Option<usize> = None;
+    for (i, c) in grid.clearance_m.iter().enumerate() {
+        if best.is_none_or(|b| *c > grid.clearance_m[b]) {
+            best = Some(i);
+        }
+    }
+    best.map(|i| grid.centre(i))
+}
+
+/// Waypoints covering the free space reachable from `start`: one near every point of a
+/// square lattice `spacing_m` apart, where the robot fits with room to spare.
+fn coverage_stops(grid: &Grid, start: &Point2, spacing_m: f64, cfg: &MotionConfig) -> Vec<Point2> {
+    let Some(start_cell) = grid.nearest_traversable(start, cfg.robot_radius_m, 1.0) else {
+        return Vec::new();
+    };
+    let (cost, _) = dijkstra(grid, start_cell, cfg);
+    let want = cfg.robot_radius_m + cfg.preferred_clearance_m;
+    let step = (spacing_m / grid.res).round().max(1.0) as usize;
+    let mut out = Vec::new();
+    for r in (step / 2..grid.h).step_by(step) {
+        for c in (step / 2..grid.w).step_by(step) {
+            let p = grid.centre(r * grid.w + c);
+            if let Some(i) = grid.nearest_traversable(&p, want, spacing_m / 3.0) {
+                if cost[i].is_finite() {
+                    out.push(grid.centre(i));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The most open place of a room near its centre.

@@ -130,6 +130,9 @@ pub struct World {
     pub start: Option<Pose2>,
     /// An explicit tour from the world file: waypoints in order, and whether to scan there.
     pub tour: Vec<(Point2, bool)>,
+    /// Where set, the tour covers the free space with waypoints this far apart (no scan
+    /// stops) instead of visiting rooms: for worlds made from floor plans.
+    pub coverage_spacing_m: Option<f64>,
     /// Lowest floor, metres.
     pub floor_z_m: f64,
     /// Highest ceiling, metres.
@@ -429,6 +432,7 @@ impl World {
         }
         Ok(World {
             tour,
+            coverage_spacing_m: None,
             name: desc.name.clone(),
             rooms,
             doors,

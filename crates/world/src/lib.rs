@@ -8,6 +8,7 @@
 
 mod build;
 mod description;
+mod extrude;
 mod furniture;
 mod surface;
 mod triangulate;
@@ -18,6 +19,7 @@ pub use description::{
     DoorDescription, FurnitureDescription, FurnitureKind, PersonDescription, RoomDescription,
     WallDescription, WaypointDescription, WorldDescription, WorldError,
 };
+pub use extrude::{FloorPlan, world_from_floor_plan};
 pub use surface::{Surface, SurfaceLabel};
 
 /// The names of the worlds compiled into the binary.

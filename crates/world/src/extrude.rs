@@ -1,0 +1,208 @@
+//! Worlds from floor-plan images: every non-free pixel becomes a solid from floor to ceiling.
+//!
+//! Solid pixels are merged into rectangles (runs along rows, then equal runs down the rows),
+//! each an upright box whose four sides are wall surfaces. The whole image is one room. Such a
+//! world has no doors or furniture; it serves to drive the robot through real building layouts.
+
+use crate::build::{Obstacle, Room, Triangle, World};
+use crate::surface::{Surface, SurfaceLabel};
+use crate::walls::{newell_normal, orient, quad_triangles};
+use hybridmap_geometry::{Plane, Point3, Polygon2, Vector3};
+
+/// A floor plan: `width x height` grey pixels, top row first; values of at least
+/// `free_threshold` are free, all others solid.
+pub struct FloorPlan<'a> {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Pixels, row-major, top row first.
+    pub pixels: &'a [u8],
+    /// Edge of a pixel, metres.
+    pub resolution_m: f64,
+    /// Pixels at or above this are free.
+    pub free_threshold: u8,
+}
+
+/// Solid rectangles of a plan in pixel units: `(col0, row0, col1, row1)`, half-open,
+/// rows counted from the bottom.
+fn rectangles(plan: &FloorPlan) -> Vec<(usize, usize, usize, usize)> {
+    let solid = |c: usize, r_from_bottom: usize| {
+        let r = plan.height - 1 - r_from_bottom;
+        plan.pixels
+            .get(r * plan.width + c)
+            .is_none_or(|&v| v < plan.free_threshold)
+    };
+    let mut done: Vec<(usize, usize, usize, usize)> = Vec::new();
+    let mut open: Vec<(usize, usize, usize)> = Vec::new(); // (c0, c1, first row)
+    for r in 0..=plan.height {
+        let mut runs = Vec::new();
+        if r < plan.height {
+            let mut c = 0;
+            while c < plan.width {
+                if solid(c, r) {
+                    let start = c;
+                    while c < plan.width && solid(c, r) {
+                        c += 1;
+                    }
+                    runs.push((start, c));
+                } else {
+                    c += 1;
+                }
+            }
+        }
+        let mut still_open = Vec::new();
+        for (c0, c1, r0) in open.drain(..) {
+            if let Some(k) = runs.iter().position(|&(a, b)| a == c0 && b == c1) {
+                runs.remove(k);
+                still_open.push((c0, c1, r0));
+            } else {
+                done.push((c0, r0, c1, r));
+            }
+        }
+        still_open.extend(runs.into_iter().map(|(a, b)| (a, b, r)));
+        open = still_open;
+    }
+    done
+}
+
+/// Builds the world of a floor plan, `ceiling_z_m` high.
+pub fn world_from_floor_plan(name: &str, plan: &FloorPlan, ceiling_z_m: f64) -> World {
+    let res = plan.resolution_m;
+    let (w_m, h_m) = (plan.width as f64 * res, plan.height as f64 * res);
+    let mut surfaces: Vec<Surface> = Vec::new();
+    let mut triangles = Vec::new();
+    let mut obstacles = Vec::new();
+    let mut add =
+        |polygon: Vec<Point3>, normal: Vector3, label: SurfaceLabel, tris: Vec<[Point3; 3]>| {
+            let id = surfaces.len() as u32;
+            let Some(plane) = Plane::from_point_normal(&polygon[0], &normal) else {
+                return;
+            };
+            let polygon = orient(polygon, &normal);
+            let area_m2 = newell_normal(&polygon).norm() / 2.0;
+            triangles.extend(tris.into_iter().map(|vertices| Triangle {
+                vertices,
+                surface: id,
+            }));
+            surfaces.push(Surface {
+                id,
+                plane,
+                polygon,
+                label,
+                room: Some(1),
+                furniture: None,
+                area_m2,
+            });
+        };
+    for (z, n, label) in [
+        (0.0, 1.0, SurfaceLabel::Floor),
+        (ceiling_z_m, -1.0, SurfaceLabel::Ceiling),
+    ] {
+        let c = [
+            Point3::new(0.0, 0.0, z),
+            Point3::new(w_m, 0.0, z),
+            Point3::new(w_m, h_m, z),
+            Point3::new(0.0, h_m, z),
+        ];
+        add(
+            c.to_vec(),
+            Vector3::z() * n,
+            label,
+            quad_triangles(c).to_vec(),
+        );
+    }
+    for (c0, r0, c1, r1) in rectangles(plan) {
+        let (x0, y0, x1, y1) = (
+            c0 as f64 * res,
+            r0 as f64 * res,
+            c1 as f64 * res,
+            r1 as f64 * res,
+        );
+        let sides = [
+            ((x0, y0), (x1, y0), Vector3::new(0.0, -1.0, 0.0)),
+            ((x1, y0), (x1, y1), Vector3::new(1.0, 0.0, 0.0)),
+            ((x1, y1), (x0, y1), Vector3::new(0.0, 1.0, 0.0)),
+            ((x0, y1), (x0, y0), Vector3::new(-1.0, 0.0, 0.0)),
+        ];
+        for ((ax, ay), (bx, by), normal) in sides {
+            let c = [
+                Point3::new(ax, ay, 0.0),
+                Point3::new(bx, by, 0.0),
+                Point3::new(bx, by, ceiling_z_m),
+                Point3::new(ax, ay, ceiling_z_m),
+            ];
+            add(
+                c.to_vec(),
+                normal,
+                SurfaceLabel::Wall,
+                quad_triangles(c).to_vec(),
+            );
+        }
+        obstacles.push(Obstacle {
+            footprint: Polygon2::rectangle(x0, y0, x1, y1),
+            z_min_m: 0.0,
+            z_max_m: ceiling_z_m,
+        });
+    }
+    World {
+        name: name.to_string(),
+        rooms: vec![Room {
+            id: 1,
+            name: "floor".into(),
+            kind: "floor_plan".into(),
+            polygon: Polygon2::rectangle(0.0, 0.0, w_m, h_m),
+            floor_z_m: 0.0,
+            ceiling_z_m,
+            scan_stops: Vec::new(),
+        }],
+        doors: Vec::new(),
+        surfaces,
+        triangles,
+        obstacles,
+        furniture: Vec::new(),
+        people: Vec::new(),
+        start: None,
+        tour: Vec::new(),
+        coverage_spacing_m: Some(5.0),
+        floor_z_m: 0.0,
+        ceiling_z_m,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hybridmap_geometry::Point2;
+
+    #[test]
+    fn solid_pixels_become_rectangles_covering_them_exactly() {
+        // 6 x 4, a frame of solid pixels (0) around free ones (255), and one pillar.
+        let mut px = vec![255u8; 24];
+        for c in 0..6 {
+            px[c] = 0;
+            px[18 + c] = 0;
+        }
+        for r in 0..4 {
+            px[r * 6] = 0;
+            px[r * 6 + 5] = 0;
+        }
+        px[6 + 2] = 0;
+        let plan = FloorPlan {
+            width: 6,
+            height: 4,
+            pixels: &px,
+            resolution_m: 0.5,
+            free_threshold: 250,
+        };
+        let rects = rectangles(&plan);
+        let area: usize = rects
+            .iter()
+            .map(|(c0, r0, c1, r1)| (c1 - c0) * (r1 - r0))
+            .sum();
+        assert_eq!(area, px.iter().filter(|&&v| v < 250).count());
+        let world = world_from_floor_plan("test", &plan, 2.5);
+        assert_eq!(world.surfaces.len(), 2 + 4 * rects.len());
+        assert!(world.room_at(&Point2::new(1.0, 1.0)).is_some());
+    }
+}
