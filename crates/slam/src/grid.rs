@@ -68,8 +68,8 @@ impl Grid {
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> (i32, i32) {
         (
-            (x / self.resolution_m).floor() as i32,
-            (y / self.resolution_m).floor() as i32,
+            floor_i32(x / self.resolution_m),
+            floor_i32(y / self.resolution_m),
         )
     }
 
@@ -285,6 +285,14 @@ impl Grid {
     pub fn tile_ids(&self) -> impl Iterator<Item = usize> + '_ {
         self.tiles.iter().flatten().map(|t| Arc::as_ptr(t) as usize)
     }
+}
+
+/// `floor(v)` as an integer without a libm call (the baseline x86-64 has no rounding
+/// instruction); saturates like `as`.
+#[inline]
+fn floor_i32(v: f64) -> i32 {
+    let t = v as i32;
+    if (t as f64) > v { t - 1 } else { t }
 }
 
 /// One more visit; counts are halved together when they would overflow, keeping the ratio.

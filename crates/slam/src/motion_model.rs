@@ -39,7 +39,11 @@ mod tests {
         let start = Pose2::new(1.0, 2.0, 0.5);
         let odom = Pose2::new(-3.0, 4.0, -1.0);
         let still = sample(&start, &odom, &odom, &cfg, &mut rng);
-        assert!((still.x - start.x).abs() < 1e-12 && (still.y - start.y).abs() < 1e-12 && (still.theta - start.theta).abs() < 1e-12);
+        assert!(
+            (still.x - start.x).abs() < 1e-12
+                && (still.y - start.y).abs() < 1e-12
+                && (still.theta - start.theta).abs() < 1e-12
+        );
         let moved = odom * Pose2::new(0.5, 0.0, 0.2);
         let n = 4000;
         let (mut mx, mut mt) = (0.0, 0.0);

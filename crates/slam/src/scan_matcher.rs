@@ -42,7 +42,7 @@ pub fn fit(grid: &Grid, pose: &Pose2, points: &ScanPoints, cfg: &SlamConfig) -> 
         let (px, py) = (pose.x + c * e.x - s * e.y, pose.y + s * e.x + c * e.y);
         let (ox, oy) = (pose.x + c * o.x - s * o.y, pose.y + s * o.x + c * o.y);
         let (dx, dy) = (px - ox, py - oy);
-        let len = dx.hypot(dy).max(1e-9);
+        let len = (dx * dx + dy * dy).sqrt().max(1e-9);
         let cp = grid.cell_of(px, py);
         let cf = grid.cell_of(px - dx / len * res, py - dy / len * res);
         let back = (cf.0 - cp.0, cf.1 - cp.1);
