@@ -23,11 +23,18 @@ fi
 "$bin" simulate --world office --seed 1 --out "$work/office" >/dev/null
 declare -A LOG TRUTH RES
 LOG[office]=$work/office/log.clf;      TRUTH[office]=$work/office/truth/trajectory.tum; RES[office]=0.035
+# Other simulated layouts: floor plans of the IPA benchmark extruded into walls.
+for plan in office_a lab_d_scan; do
+  if [ -f "../shared/data/floorplans/$plan.png" ]; then
+    "$bin" simulate --world "../shared/data/floorplans/$plan.png" --seed 1 --out "$work/$plan" >/dev/null
+    LOG[$plan]=$work/$plan/log.clf; TRUTH[$plan]=$work/$plan/truth/trajectory.tum; RES[$plan]=0.035
+  fi
+done
 for name in intel aces freiburg-079; do
   LOG[$name]=$data/$name.clf.gz; TRUTH[$name]=$data/$name.gmapping.tum; RES[$name]=0.05
 done
 [ -d "$data" ] || echo "note: $data is absent: the real logs are skipped"
-logs=${LOGS:-office intel aces freiburg-079}
+logs=${LOGS:-office office_a lab_d_scan intel aces freiburg-079}
 
 median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 ate() { "$bin" eval trajectory "$1" "$2" --json | python3 -c 'import json,sys; e=json.load(sys.stdin); print("%.4f %.3f" % (e["ate_rmse_m"], e["rotation_rmse_deg"]))'; }
@@ -35,8 +42,8 @@ ate() { "$bin" eval trajectory "$1" "$2" --json | python3 -c 'import json,sys; e
 printf '%-13s %-10s %9s %6s %9s %9s %10s %9s %9s\n' log method particles cells ATE_m rot_deg scans/s wall_s peak_MiB
 row() { printf '%-13s %-10s %9s %6s %9s %9s %10.0f %9.2f %9.0f\n' "$@"; }
 for name in $logs; do
-  log=${LOG[$name]}
-  [ -f "$log" ] || continue
+  log=${LOG[$name]:-}
+  [ -n "$log" ] && [ -f "$log" ] || continue
   reps=1; [ "$name" = office ] && reps=$runs
   walls=(); rss=0
   for i in $(seq 1 "$reps"); do

@@ -242,3 +242,51 @@ fn help_explains_every_option() {
         assert!(text.contains(option), "{option} missing from:\n{text}");
     }
 }
+
+#[test]
+fn a_floor_plan_image_is_extruded_and_toured() {
+    use hybridmap_formats::map_server::{OccupancyMap, write_png};
+    use hybridmap_geometry::Pose2;
+    // 10 m x 6 m at 5 cm: an outer wall and a partition with a 1.5 m gap.
+    let (w, h) = (200, 120);
+    let mut cells = vec![0i8; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            let border = r < 3 || r >= h - 3 || c < 3 || c >= w - 3;
+            let partition = (98..102).contains(&c) && !(40..70).contains(&r);
+            if border || partition {
+                cells[r * w + c] = 100;
+            }
+        }
+    }
+    let map = OccupancyMap {
+        width: w,
+        height: h,
+        resolution_m: 0.05,
+        origin: Pose2::IDENTITY,
+        cells,
+    };
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let plan = tmp.path().join("plan.png");
+    write_png(&plan, &map).expect("png");
+    let out = tmp.path().join("run");
+    let o = hybridmap(&[
+        "simulate",
+        "--world",
+        plan.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let truth = read_tum(&out.join("truth/trajectory.tum")).expect("truth");
+    let xs: Vec<f64> = truth.iter().map(|p| p.pose.translation.vector.x).collect();
+    // The tour reaches both halves of the plan.
+    assert!(
+        xs.iter().any(|&x| x < 4.0) && xs.iter().any(|&x| x > 6.0),
+        "x from {:?} to {:?}",
+        xs.first(),
+        xs.last()
+    );
+    let index: SweepIndex = read_json(&out.join("sweeps.json")).expect("sweeps.json");
+    assert!(index.stops.is_empty());
+}
