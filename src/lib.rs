@@ -5,5 +5,10 @@
 //! workspace crates: `hybridmap-geometry`, `hybridmap-world`, `hybridmap-sim`,
 //! `hybridmap-formats`.
 
+pub mod laser_log;
+pub mod maps;
+pub mod planes_out;
+pub mod planes_truth;
 pub mod run_dir;
+pub mod scan_input;
 pub mod world_json;

@@ -17,6 +17,12 @@ struct Cli {
 enum Command {
     /// Simulate the robot touring a world; writes a run directory (CARMEN log, 3D sweeps, truth).
     Simulate(cli::simulate::Args),
+    /// Grid SLAM over a CARMEN log: occupancy map (map_server PGM + YAML, PNG) and trajectory (TUM).
+    Slam(cli::slam::Args),
+    /// Evaluate results against ground truth.
+    Eval(cli::eval::Args),
+    /// 3D features: planes from the rotating scanner, classified (floor, ceiling, walls, tables), and the room outline.
+    Planes(cli::planes::Args),
     /// Run the pipeline on the embedded office and print a summary.
     Demo(cli::demo::Args),
 }
@@ -25,6 +31,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => cli::simulate::run(&args),
+        Command::Slam(args) => cli::slam::run(&args),
+        Command::Eval(args) => cli::eval::run(&args),
+        Command::Planes(args) => cli::planes::run(&args),
         Command::Demo(args) => cli::demo::run(&args),
     };
     match result {

@@ -160,3 +160,23 @@ fn a_log_without_scans_fails_clearly() {
     let o = hybridmap(&["slam", s(&tmp.path().join("missing.clf")), "--out", s(&out)]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("missing.clf"));
 }
+
+#[test]
+fn a_truncated_compressed_log_fails_with_its_name_and_no_output() {
+    use std::io::Write;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let run = simulated_run(tmp.path());
+    let text = std::fs::read(run.join("log.clf")).expect("log");
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    gz.write_all(&text).expect("compress");
+    let bytes = gz.finish().expect("compress");
+    let cut = tmp.path().join("cut.clf.gz");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).expect("write");
+    let out = tmp.path().join("out");
+    let o = hybridmap(&["slam", s(&cut), "--out", s(&out)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("cut.clf.gz"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.join("trajectory.tum").exists());
+}

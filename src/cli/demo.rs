@@ -23,18 +23,35 @@ pub struct Args {
 /// Runs `hybridmap demo`: simulates the office tour into `DIR/run`, maps it with grid SLAM
 /// into `DIR/slam`, and prints what came out against the truth.
 pub fn run(args: &Args) -> Result<()> {
-    let text = embedded_world("office").ok_or_else(|| anyhow::anyhow!("the office world is not embedded"))?;
+    let text = embedded_world("office")
+        .ok_or_else(|| anyhow::anyhow!("the office world is not embedded"))?;
     let world = World::from_toml(text, "office")?;
-    let cfg = SimConfig { seed: args.seed, ..SimConfig::default() };
+    let cfg = SimConfig {
+        seed: args.seed,
+        ..SimConfig::default()
+    };
     let run_dir = args.out.join("run");
     let (summary, run, sim_s) = simulate_to(&world, &cfg, &run_dir, true)?;
     print_summary(&world, &run, &summary, sim_s);
 
     let slam_dir = args.out.join("slam");
-    let slam_cfg = SlamConfig { seed: args.seed, ..SlamConfig::default() };
+    let slam_cfg = SlamConfig {
+        seed: args.seed,
+        ..SlamConfig::default()
+    };
     let (result, slam_s) = slam_log(&run_dir.join("log.clf"), &slam_cfg, &slam_dir)?;
-    let truth: Vec<_> = run.scans.iter().filter(|s| s.side == LaserSide::Front).map(|s| (s.timestamp_s, s.true_pose)).collect();
-    let odometry: Vec<_> = run.scans.iter().filter(|s| s.side == LaserSide::Front).map(|s| (s.timestamp_s, s.odom_pose)).collect();
+    let truth: Vec<_> = run
+        .scans
+        .iter()
+        .filter(|s| s.side == LaserSide::Front)
+        .map(|s| (s.timestamp_s, s.true_pose))
+        .collect();
+    let odometry: Vec<_> = run
+        .scans
+        .iter()
+        .filter(|s| s.side == LaserSide::Front)
+        .map(|s| (s.timestamp_s, s.odom_pose))
+        .collect();
     let e = evaluate_trajectory(&result.trajectory, &truth, 1e-6, 1.0)?;
     let raw = evaluate_trajectory(&odometry, &truth, 1e-6, 1.0)?;
     println!(

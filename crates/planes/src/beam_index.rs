@@ -1,0 +1,150 @@
+//! The beams of a scan sorted by direction, so that the beams towards a box are found
+//! without looking at the others: bins of azimuth and elevation around the sensor.
+
+use hybridmap_geometry::{Point3, Vector3};
+
+/// Bin edge, radians (2 degrees).
+const BIN_RAD: f64 = std::f64::consts::PI / 90.0;
+const AZIMUTH_BINS: usize = 180;
+const ELEVATION_BINS: usize = 90;
+
+/// One scan's points sorted into direction bins around its sensor.
+#[derive(Debug, Clone)]
+pub struct BeamIndex {
+    /// Point indices grouped by bin (elevation major, then azimuth).
+    order: Vec<u32>,
+    /// Start of each bin in `order`, one more entry than bins.
+    start: Vec<u32>,
+}
+
+fn bin_of(d: &Vector3) -> Option<(usize, usize)> {
+    let r = d.norm();
+    if !(r > 1e-9) {
+        return None;
+    }
+    let el = (d.z / r).clamp(-1.0, 1.0).asin() + std::f64::consts::FRAC_PI_2;
+    let az = d.y.atan2(d.x) + std::f64::consts::PI;
+    let e = ((el / BIN_RAD) as usize).min(ELEVATION_BINS - 1);
+    let a = ((az / BIN_RAD) as usize).min(AZIMUTH_BINS - 1);
+    Some((e, a))
+}
+
+impl BeamIndex {
+    /// Sorts the points `range` of `points` (finite ones) by their direction from `sensor`.
+    pub fn new(points: &[[f32; 3]], range: std::ops::Range<usize>, sensor: Point3) -> Self {
+        let bins: Vec<Option<usize>> = points[range.clone()]
+            .iter()
+            .map(|p| {
+                let d =
+                    Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) - sensor.coords;
+                bin_of(&d).map(|(e, a)| e * AZIMUTH_BINS + a)
+            })
+            .collect();
+        let n = AZIMUTH_BINS * ELEVATION_BINS;
+        let mut start = vec![0u32; n + 1];
+        for b in bins.iter().flatten() {
+            start[b + 1] += 1;
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; start[n] as usize];
+        for (k, b) in bins.iter().enumerate() {
+            if let Some(b) = b {
+                order[fill[*b] as usize] = (range.start + k) as u32;
+                fill[*b] += 1;
+            }
+        }
+        BeamIndex {
+            order,
+            start,
+        }
+    }
+
+    /// Calls `f` with every point whose direction lies within `half_angle_rad` (plus a bin)
+    /// of `axis` (a unit vector), bin by bin.
+    pub fn for_each_in_cone(&self, axis: &Vector3, half_angle_rad: f64, mut f: impl FnMut(u32)) {
+        let el = axis.z.clamp(-1.0, 1.0).asin();
+        let reach = half_angle_rad + BIN_RAD;
+        let (lo, hi) = (el - reach, el + reach);
+        let (e_lo, e_hi) = (
+            bin_index(lo + std::f64::consts::FRAC_PI_2, ELEVATION_BINS),
+            bin_index(hi + std::f64::consts::FRAC_PI_2, ELEVATION_BINS),
+        );
+        // Azimuth half-width: wider towards the poles, all of it over a pole.
+        let widest = lo.abs().max(hi.abs());
+        let full = widest >= std::f64::consts::FRAC_PI_2 - 1e-6 || reach >= std::f64::consts::PI;
+        let half_az = if full {
+            std::f64::consts::PI
+        } else {
+            (reach / widest.cos()).min(std::f64::consts::PI)
+        };
+        let az = axis.y.atan2(axis.x) + std::f64::consts::PI;
+        let a_count = if half_az >= std::f64::consts::PI {
+            AZIMUTH_BINS
+        } else {
+            ((2.0 * half_az / BIN_RAD).ceil() as usize + 2).min(AZIMUTH_BINS)
+        };
+        let a_first = if a_count == AZIMUTH_BINS {
+            0
+        } else {
+            let first = ((az - half_az) / BIN_RAD).floor() as i64 - 1;
+            first.rem_euclid(AZIMUTH_BINS as i64) as usize
+        };
+        for e in e_lo..=e_hi {
+            for k in 0..a_count {
+                let a = (a_first + k) % AZIMUTH_BINS;
+                let b = e * AZIMUTH_BINS + a;
+                for &i in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
+                    f(i);
+                }
+            }
+        }
+    }
+}
+
+fn bin_index(angle: f64, bins: usize) -> usize {
+    ((angle / BIN_RAD).floor().max(0.0) as usize).min(bins - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cone_finds_exactly_the_points_towards_it() {
+        // Points on a sphere around a sensor at (1, 2, 1).
+        let sensor = Point3::new(1.0, 2.0, 1.0);
+        let mut points = Vec::new();
+        for i in 0..90 {
+            for j in 0..180 {
+                let (el, az) = (
+                    (i as f64 - 44.5) * 2.0f64.to_radians(),
+                    j as f64 * 2.0f64.to_radians(),
+                );
+                let d = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * 3.0;
+                let p = sensor + d;
+                points.push([p.x as f32, p.y as f32, p.z as f32]);
+            }
+        }
+        let index = BeamIndex::new(&points, 0..points.len(), sensor);
+        for (axis, half) in [
+            (Vector3::new(1.0, 0.2, 0.1), 0.2),
+            (Vector3::new(-1.0, -0.01, 0.0), 0.3),
+            (Vector3::new(0.1, 0.1, 1.0), 0.4),
+            (Vector3::new(0.3, -0.5, -0.8), 0.05),
+        ] {
+            let axis = axis.normalize();
+            let mut seen = vec![false; points.len()];
+            index.for_each_in_cone(&axis, half, |i| seen[i as usize] = true);
+            for (k, p) in points.iter().enumerate() {
+                let d = Vector3::new(p[0].into(), p[1].into(), p[2].into()) - sensor.coords;
+                if d.normalize().dot(&axis) >= half.cos() {
+                    assert!(seen[k], "missed a point in the cone around {axis:?}");
+                }
+            }
+            assert!(seen.iter().filter(|s| **s).count() < points.len() / 2);
+        }
+    }
+}

@@ -1,0 +1,237 @@
+//! The outline of a plane's points: their convex hull in the plane's own 2D coordinates,
+//! and its area.
+
+use hybridmap_geometry::{Plane, Point2, Point3, Polygon2, Vector3};
+
+/// Two unit vectors spanning a plane, `u x v = normal`, chosen the same way for the same
+/// normal: `u` is horizontal (perpendicular to z) unless the plane is nearly horizontal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneBasis {
+    /// The plane.
+    pub plane: Plane,
+    /// First in-plane axis.
+    pub u: Vector3,
+    /// Second in-plane axis.
+    pub v: Vector3,
+}
+
+impl PlaneBasis {
+    /// The basis of a plane.
+    pub fn new(plane: Plane) -> Self {
+        let n = plane.normal;
+        let helper = if n.z.abs() < 0.9 {
+            Vector3::z()
+        } else {
+            Vector3::x()
+        };
+        let u = helper.cross(&n).normalize();
+        let v = n.cross(&u);
+        PlaneBasis { plane, u, v }
+    }
+
+    /// In-plane coordinates of a point (projected onto the plane).
+    pub fn coords_of(&self, p: &Point3) -> Point2 {
+        Point2::new(p.coords.dot(&self.u), p.coords.dot(&self.v))
+    }
+
+    /// The point of the plane at in-plane coordinates `q`.
+    pub fn point_at(&self, q: &Point2) -> Point3 {
+        Point3::from(self.plane.normal * self.plane.d + self.u * q.x + self.v * q.y)
+    }
+}
+
+/// The convex hull of 2D points, counter-clockwise, without collinear vertices
+/// (Andrew's monotone chain). Fewer than three distinct points give them back.
+pub fn convex_hull(points: &[Point2]) -> Vec<Point2> {
+    let mut pts: Vec<Point2> = points.to_vec();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross =
+        |o: &Point2, a: &Point2, b: &Point2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    let mut hull: Vec<Point2> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for p in iter {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// The convex hull of many points, computed from the extreme points of each row of height
+/// `row_m` (in `y`): exact up to `row_m`, and linear in the number of points.
+pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> Vec<Point2> {
+    let pts: Vec<Point2> = points
+        .filter(|p| p.x.is_finite() && p.y.is_finite())
+        .collect();
+    let (lo, hi) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
+    let rows_needed = ((hi - lo) / row_m).ceil();
+    let mut extremes: Vec<Point2> = Vec::new();
+    if rows_needed.is_finite() && rows_needed < 1e6 {
+        let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; rows_needed as usize + 1];
+        for p in &pts {
+            let row = &mut rows[((p.y - lo) / row_m) as usize];
+            match row {
+                Some((l, h)) => {
+                    if p.x < l.x {
+                        *l = *p;
+                    }
+                    if p.x > h.x {
+                        *h = *p;
+                    }
+                }
+                None => *row = Some((*p, *p)),
+            }
+        }
+        extremes.extend(rows.iter().flatten().flat_map(|(l, h)| [*l, *h]));
+    } else {
+        extremes = pts;
+    }
+    convex_hull(&extremes)
+}
+
+/// Height of the rows [`plane_hull`] reduces points by, metres.
+pub const HULL_ROW_M: f64 = 0.01;
+
+/// The outline of a plane's points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hull {
+    /// Vertices in the plane's coordinates, counter-clockwise.
+    pub vertices_2d: Vec<Point2>,
+    /// The same vertices in 3D, on the plane.
+    pub vertices: Vec<Point3>,
+    /// The enclosed area, square metres.
+    pub area_m2: f64,
+}
+
+/// Edge of the cells that decide which points are isolated, metres.
+pub const ISOLATION_CELL_M: f64 = 0.1;
+
+/// The convex hull of points of a plane (projected onto it).
+pub fn plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3>) -> Hull {
+    hull_of(
+        basis,
+        convex_hull_by_rows(points.map(|p| basis.coords_of(&p)), HULL_ROW_M),
+    )
+}
+
+/// The convex hull of points of a plane leaving out isolated points: those alone in their
+/// cell of [`ISOLATION_CELL_M`] with no point in the 8 cells around, so that a few stray
+/// points do not stretch the outline.
+pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3>) -> Hull {
+    let projected: Vec<Point2> = points.map(|p| basis.coords_of(&p)).collect();
+    let (mut lo, mut hi) = (
+        Point2::new(f64::INFINITY, f64::INFINITY),
+        Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for q in &projected {
+        lo = lo.inf(q);
+        hi = hi.sup(q);
+    }
+    let (w, h) = (
+        ((hi.x - lo.x) / ISOLATION_CELL_M).floor() + 1.0,
+        ((hi.y - lo.y) / ISOLATION_CELL_M).floor() + 1.0,
+    );
+    if !(w.is_finite() && h.is_finite()) || w * h > 4e6 {
+        // A sprawling cloud: no isolation test.
+        return hull_of(
+            basis,
+            convex_hull_by_rows(projected.into_iter(), HULL_ROW_M),
+        );
+    }
+    let (w, h) = (w as usize, h as usize);
+    let cell = |q: &Point2| {
+        let x = ((q.x - lo.x) / ISOLATION_CELL_M) as usize;
+        let y = ((q.y - lo.y) / ISOLATION_CELL_M) as usize;
+        (x.min(w - 1), y.min(h - 1))
+    };
+    let mut count = vec![0u32; w * h];
+    for q in &projected {
+        let (x, y) = cell(q);
+        count[y * w + x] = count[y * w + x].saturating_add(1);
+    }
+    let isolated = |x: usize, y: usize| {
+        if count[y * w + x] > 1 {
+            return false;
+        }
+        let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
+        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
+        (y0..=y1).all(|yy| (x0..=x1).all(|xx| (xx, yy) == (x, y) || count[yy * w + xx] == 0))
+    };
+    let kept = projected.iter().filter(|q| {
+        let (x, y) = cell(q);
+        !isolated(x, y)
+    });
+    hull_of(basis, convex_hull_by_rows(kept.copied(), HULL_ROW_M))
+}
+
+fn hull_of(basis: &PlaneBasis, vertices_2d: Vec<Point2>) -> Hull {
+    let area_m2 = Polygon2::new(vertices_2d.clone()).area();
+    Hull {
+        vertices: vertices_2d.iter().map(|q| basis.point_at(q)).collect(),
+        vertices_2d,
+        area_m2,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_of_a_grid_is_its_square() {
+        let mut pts = Vec::new();
+        for i in 0..11 {
+            for j in 0..11 {
+                pts.push(Point2::new(i as f64 * 0.1, j as f64 * 0.1));
+            }
+        }
+        let h = convex_hull(&pts);
+        assert_eq!(h.len(), 4);
+        assert!((Polygon2::new(h).signed_area() - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn hull_by_rows_matches_the_exact_hull() {
+        let pts: Vec<Point2> = (0..500)
+            .map(|i| {
+                let a = i as f64 * 0.7;
+                Point2::new(a.cos() * (1.0 + (i % 7) as f64 * 0.01), a.sin())
+            })
+            .collect();
+        let exact = Polygon2::new(convex_hull(&pts)).area();
+        let rows = Polygon2::new(convex_hull_by_rows(pts.iter().copied(), 0.01)).area();
+        assert!((exact - rows).abs() < 0.02 * exact, "{exact} {rows}");
+    }
+
+    #[test]
+    fn basis_round_trips_points_of_the_plane() {
+        let plane =
+            Plane::from_point_normal(&Point3::new(1.0, 2.0, 3.0), &Vector3::new(0.3, -0.4, 0.8))
+                .expect("a normal");
+        let b = PlaneBasis::new(plane);
+        assert!(b.u.cross(&b.v).dot(&plane.normal) > 0.999);
+        let q = Point2::new(0.7, -1.1);
+        let p = b.point_at(&q);
+        assert!(plane.signed_distance(&p).abs() < 1e-12);
+        assert!((b.coords_of(&p) - q).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,415 @@
+//! Coplanar merge: regions that lie on one plane are one surface unless the scan proves
+//! them apart. A floor cut into pieces by the furniture standing on it is one floor again;
+//! two table tops at the same height, the ceilings of two rooms, or a wall on both sides of
+//! a full-height opening stay apart, and so does the floor of the next room seen through a
+//! door.
+//!
+//! For each group of coplanar regions a raster is laid on their common plane
+//! ([`PlaneGrid`]): the regions' points occupy it, every beam that crossed the plane to a
+//! point beyond marks it seen through, and every large surface crossing it (a wall on a
+//! floor, a partition against a wall) draws a barrier along the line where it meets the
+//! plane. The connected sets of the raster are the surfaces.
+
+use crate::assign::{moments_of, point};
+use crate::beam_index::BeamIndex;
+use crate::config::PlanesConfig;
+use crate::hull::{Hull, PlaneBasis, plane_hull};
+use crate::input::{Aabb, ScanSet};
+use crate::moments::{Moments, PlaneFit};
+use crate::plane_grid::PlaneGrid;
+use hybridmap_geometry::{Plane, Point2};
+use rayon::prelude::*;
+
+/// A region as the merge sees it: its points, plane and hull.
+#[derive(Debug, Clone)]
+pub struct RegionInfo {
+    /// Indices of its points, in point order.
+    pub members: Vec<u32>,
+    /// The moments of its points.
+    pub moments: Moments,
+    /// Its least-squares plane.
+    pub fit: PlaneFit,
+    /// The hull of its points in its own plane.
+    pub hull: Hull,
+}
+
+impl RegionInfo {
+    /// The region of the points `members`; `None` for fewer than three points.
+    pub fn new(points: &[[f32; 3]], members: Vec<u32>) -> Option<RegionInfo> {
+        let moments = moments_of(points, &members);
+        let fit = moments.fit()?;
+        let basis = PlaneBasis::new(fit.plane);
+        let hull = plane_hull(&basis, members.iter().map(|&i| point(&points[i as usize])));
+        Some(RegionInfo {
+            members,
+            moments,
+            fit,
+            hull,
+        })
+    }
+}
+
+/// Merges and splits `regions` into surfaces; returns each surface's points.
+pub fn merge_coplanar(
+    set: &ScanSet,
+    scan_boxes: &[Aabb],
+    regions: &[RegionInfo],
+    cfg: &PlanesConfig,
+) -> Vec<Vec<u32>> {
+    let groups = coplanar_groups(regions, cfg);
+    let mut region_of = vec![u32::MAX; set.points.len()];
+    for (r, region) in regions.iter().enumerate() {
+        for &i in &region.members {
+            region_of[i as usize] = r as u32;
+        }
+    }
+    let beams: Vec<BeamIndex> = set
+        .ranges()
+        .map(|(scan, range)| (scan.sensor_m, range))
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
+        .collect();
+    let context = Context {
+        set,
+        scan_boxes,
+        beams: &beams,
+        regions,
+        groups: &groups,
+        region_of: &region_of,
+        cfg,
+    };
+    let split: Vec<Vec<Vec<u32>>> = (0..groups.len())
+        .into_par_iter()
+        .map(|g| context.surfaces_of_group(g))
+        .collect();
+    split.into_iter().flatten().collect()
+}
+
+/// What every group's split needs.
+struct Context<'a> {
+    set: &'a ScanSet,
+    scan_boxes: &'a [Aabb],
+    /// Each scan's points sorted by direction.
+    beams: &'a [BeamIndex],
+    regions: &'a [RegionInfo],
+    groups: &'a [Vec<usize>],
+    /// The region of each point (`u32::MAX`: none).
+    region_of: &'a [u32],
+    cfg: &'a PlanesConfig,
+}
+
+/// Groups of regions whose planes agree in angle and offset (union-find over pairs);
+/// each group sorted, groups in the order of their first region.
+pub fn coplanar_groups(regions: &[RegionInfo], cfg: &PlanesConfig) -> Vec<Vec<usize>> {
+    let n = regions.len();
+    let cos = cfg.merge_angle_deg.to_radians().cos();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for (i, ri) in regions.iter().enumerate() {
+        let (pi, ci) = (&ri.fit.plane, &ri.fit.centroid);
+        for (j, rj) in regions.iter().enumerate().skip(i + 1) {
+            let (pj, cj) = (&rj.fit.plane, &rj.fit.centroid);
+            let coplanar = pi.normal.dot(&pj.normal).abs() >= cos
+                && pi.signed_distance(cj).abs() <= cfg.merge_offset_m
+                && pj.signed_distance(ci).abs() <= cfg.merge_offset_m;
+            if coplanar {
+                let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of = vec![usize::MAX; n];
+    for i in 0..n {
+        let r = root(&mut parent, i);
+        if group_of[r] == usize::MAX {
+            group_of[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[group_of[r]].push(i);
+    }
+    groups
+}
+
+impl Context<'_> {
+    /// The surfaces of coplanar group `g`.
+    fn surfaces_of_group(&self, g: usize) -> Vec<Vec<u32>> {
+        let (set, regions, cfg) = (self.set, self.regions, self.cfg);
+        let group = &self.groups[g];
+        // The common plane, from all the group's points.
+        let mut moments = regions[group[0]].moments;
+        for &r in &group[1..] {
+            moments.merge(&regions[r].moments);
+        }
+        let Some(fit) = moments.fit() else {
+            return Vec::new();
+        };
+        let plane = fit.plane;
+        let basis = PlaneBasis::new(plane);
+        let mut lo = Point2::new(f64::INFINITY, f64::INFINITY);
+        let mut hi = Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let mut extent = Aabb::empty();
+        for &r in group {
+            for v in &regions[r].hull.vertices {
+                let q = basis.coords_of(v);
+                lo = lo.inf(&q);
+                hi = hi.sup(&q);
+                extent.add(v);
+            }
+        }
+        if !(lo.x.is_finite() && hi.x.is_finite()) {
+            return Vec::new();
+        }
+        let mut grid = PlaneGrid::new(basis, lo, hi, cfg.surface_grid_m);
+
+        // Occupied: the group's points.
+        let mut cells: Vec<(u32, u32)> = Vec::new();
+        for &r in group {
+            for &i in &regions[r].members {
+                if let Some(c) = grid.cell(&basis.coords_of(&point(&set.points[i as usize]))) {
+                    grid.occupied[c] += 1;
+                    cells.push((i, c as u32));
+                }
+            }
+        }
+        // The large surfaces crossing the plane; what they hide is not in shadow.
+        let crossing: Vec<Vec<usize>> = self
+            .groups
+            .iter()
+            .enumerate()
+            .filter(|&(o, _)| o != g)
+            .map(|(_, other)| {
+                other
+                    .iter()
+                    .copied()
+                    .filter(|&r| crosses(&plane, &regions[r], &set.points, cfg))
+                    .collect()
+            })
+            .collect();
+        let mut hides = vec![true; regions.len()];
+        for &r in crossing.iter().flatten() {
+            hides[r] = false;
+        }
+        self.mark_beams(&extent, &plane, &hides, &mut grid);
+        for large in &crossing {
+            mark_barriers(&plane, regions, large, &set.points, &mut grid, cfg);
+        }
+
+        let bridge_cells = (cfg.bridge_m / (2.0 * grid.cell_m)).round() as usize;
+        let labels = grid.components(cfg.see_through_beams, bridge_cells);
+        let count = labels
+            .iter()
+            .copied()
+            .max()
+            .map_or(0, |m| (m + 1).max(0) as usize);
+        let mut surfaces: Vec<Vec<u32>> = vec![Vec::new(); count];
+        for (i, c) in cells {
+            let l = labels[c as usize];
+            if l >= 0 {
+                surfaces[l as usize].push(i);
+            }
+        }
+        surfaces.retain(|s| !s.is_empty());
+        for s in &mut surfaces {
+            s.sort_unstable();
+        }
+        surfaces
+    }
+
+    /// Follows every beam of the scans towards the plane's extent: one ending beyond the
+    /// plane marks where it passed through it, one ending in front of it (on a region that
+    /// `hides`: not a stray point, not a wall crossing the plane) marks where it would have
+    /// met it.
+    fn mark_beams(&self, extent: &Aabb, plane: &Plane, hides: &[bool], grid: &mut PlaneGrid) {
+        let margin = self.cfg.see_through_margin_m;
+        let n = plane.normal;
+        for (((scan, range), bounds), beams) in
+            self.set.ranges().zip(self.scan_boxes).zip(self.beams)
+        {
+            if !bounds.overlaps(extent, grid.cell_m) {
+                continue;
+            }
+            let o = scan.sensor_m;
+            let s_o = plane.signed_distance(&o);
+            if s_o.abs() <= margin {
+                continue;
+            }
+            let sign = s_o.signum();
+            let reach = s_o.abs() - margin;
+            let cone = cone_towards(&o, extent, grid.cell_m);
+            // A first test in single precision: most points are neither beyond nor in front.
+            let (nf, df) = (n.map(|v| (v * sign) as f32), (plane.d * sign) as f32);
+            let (mf, rf) = (margin as f32 * 0.999, reach as f32 * 1.001);
+            let mut visit = |i: u32| {
+                let p = &self.set.points[i as usize];
+                let sf = nf.x * p[0] + nf.y * p[1] + nf.z * p[2] - df;
+                if !(sf < -mf || (sf > mf && sf < rf)) {
+                    return;
+                }
+                let p = point(p);
+                let s_p = plane.signed_distance(&p) * sign;
+                let beyond = s_p < -margin;
+                let in_front = s_p > margin && s_p < reach;
+                if !(beyond || in_front) {
+                    return;
+                }
+                if in_front {
+                    let r = self.region_of[i as usize];
+                    if r == u32::MAX || !hides[r as usize] {
+                        return;
+                    }
+                }
+                let t = s_o.abs() / (s_o.abs() - s_p);
+                let x = o + (p - o) * t;
+                let x = x - n * plane.signed_distance(&x);
+                if let Some(c) = grid.cell(&grid.basis.coords_of(&x)) {
+                    let count = if beyond {
+                        &mut grid.through[c]
+                    } else {
+                        &mut grid.shadow[c]
+                    };
+                    *count = count.saturating_add(1);
+                }
+            };
+            // Only beams towards the plane's extent can mark it: those in a cone around it.
+            match cone {
+                Some((axis, half_angle)) => beams.for_each_in_cone(&axis, half_angle, visit),
+                None => range.for_each(|i| visit(i as u32)),
+            }
+        }
+    }
+}
+
+/// Most points of a region looked at to judge how it lies to another plane.
+const SAMPLE_POINTS: usize = 2000;
+
+/// A stride through `region`'s points that visits at most [`SAMPLE_POINTS`] of them.
+fn sample<'a>(
+    points: &'a [[f32; 3]],
+    region: &'a RegionInfo,
+) -> impl Iterator<Item = nalgebra::Point3<f64>> + 'a {
+    let stride = region.members.len().div_ceil(SAMPLE_POINTS).max(1);
+    region
+        .members
+        .iter()
+        .step_by(stride)
+        .map(|&i| point(&points[i as usize]))
+}
+
+/// The value below which a fraction `q` of the sorted `values` lie.
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let k = ((sorted.len() as f64 - 1.0) * q).round() as usize;
+    sorted.get(k).copied().unwrap_or(f64::NAN)
+}
+
+/// The directions from a sensor that meet a box grown by `margin`: the axis towards its
+/// centre and the half angle; `None` when the sensor is inside the box or the cone would
+/// take more than a hemisphere.
+fn cone_towards(
+    o: &nalgebra::Point3<f64>,
+    b: &Aabb,
+    margin: f64,
+) -> Option<(nalgebra::Vector3<f64>, f64)> {
+    let (lo, hi) = (
+        b.min.coords.add_scalar(-margin),
+        b.max.coords.add_scalar(margin),
+    );
+    if (0..3).all(|i| o[i] >= lo[i] && o[i] <= hi[i]) {
+        return None;
+    }
+    let axis = ((lo + hi) / 2.0 - o.coords).try_normalize(1e-9)?;
+    let mut cos = 1.0f64;
+    for k in 0..8 {
+        let corner = nalgebra::Vector3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        cos = cos.min((corner - o.coords).try_normalize(1e-9)?.dot(&axis));
+    }
+    (cos > 0.0).then(|| (axis, cos.acos() + 0.01))
+}
+
+/// Whether `region` is a large surface crossing the plane: steep to it, with a fair share of
+/// its points reaching it, and extending far from it (robustly: a few stray points neither
+/// make it reach nor make it large).
+fn crosses(plane: &Plane, region: &RegionInfo, points: &[[f32; 3]], cfg: &PlanesConfig) -> bool {
+    if plane.normal.dot(&region.fit.plane.normal).abs() > 0.5 {
+        return false;
+    }
+    let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in &region.hull.vertices {
+        let s = plane.signed_distance(v);
+        a = a.min(s);
+        b = b.max(s);
+    }
+    if !(a <= cfg.barrier_reach_m && b >= -cfg.barrier_reach_m && b - a >= cfg.barrier_depth_m) {
+        return false;
+    }
+    let mut s: Vec<f64> = sample(points, region)
+        .map(|p| plane.signed_distance(&p))
+        .collect();
+    s.sort_by(f64::total_cmp);
+    let near = s.iter().filter(|d| d.abs() <= cfg.barrier_reach_m).count();
+    near >= 3
+        && near as f64 >= 0.005 * s.len() as f64
+        && quantile(&s, 0.98) - quantile(&s, 0.02) >= cfg.barrier_depth_m
+}
+
+/// Draws the barriers of the coplanar crossing regions `large` on the raster, along the
+/// line where they meet the plane; collinear pieces are joined across gaps up to
+/// `opening_bridge_m` (doors, openings).
+fn mark_barriers(
+    plane: &Plane,
+    regions: &[RegionInfo],
+    large: &[usize],
+    points: &[[f32; 3]],
+    grid: &mut PlaneGrid,
+    cfg: &PlanesConfig,
+) {
+    let Some(&first) = large.first() else {
+        return;
+    };
+    let other_plane = regions[first].fit.plane;
+    let l = plane.normal.cross(&other_plane.normal);
+    let l2 = l.norm_squared();
+    if l2 < 1e-12 {
+        return;
+    }
+    let x0 = (other_plane.normal.cross(&l) * plane.d + l.cross(&plane.normal) * other_plane.d) / l2;
+    let dir = l / l2.sqrt();
+    // Each region's extent along the line, leaving out the extreme 0.5% at either end.
+    let mut spans: Vec<(f64, f64)> = large
+        .iter()
+        .map(|&r| {
+            let mut t: Vec<f64> = sample(points, &regions[r])
+                .map(|p| dir.dot(&(p.coords - x0)))
+                .collect();
+            t.sort_by(f64::total_cmp);
+            (quantile(&t, 0.005), quantile(&t, 0.995))
+        })
+        .filter(|(t0, t1)| t0.is_finite() && t1.is_finite())
+        .collect();
+    spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut joined: Vec<(f64, f64)> = Vec::new();
+    for (t0, t1) in spans {
+        match joined.last_mut() {
+            Some(last) if t0 <= last.1 + cfg.opening_bridge_m => last.1 = last.1.max(t1),
+            _ => joined.push((t0, t1)),
+        }
+    }
+    let pad = 3.0 * grid.cell_m;
+    for (t0, t1) in joined {
+        let pa = nalgebra::Point3::from(x0 + dir * (t0 - pad));
+        let pb = nalgebra::Point3::from(x0 + dir * (t1 + pad));
+        let (qa, qb) = (grid.basis.coords_of(&pa), grid.basis.coords_of(&pb));
+        grid.mark_barrier(&qa, &qb, true);
+    }
+}

@@ -1,0 +1,321 @@
+//! A raster laid on a plane that tells which parts of it are one surface.
+//!
+//! Each cell records whether points of the plane lie in it (occupied), whether beams of the
+//! scanner passed through the plane there to something beyond (seen through: the plane is
+//! proven absent), whether beams towards it ended on something in front of it (in shadow:
+//! hidden, such as the floor under a table), and whether another large surface crosses the
+//! plane there (a barrier, such as a wall standing on the floor). Occupied cells are one
+//! surface when a path of cells that are neither seen through nor barriers joins them, and
+//! crosses no more than a short stretch of cells where nothing at all was observed: a
+//! floor hidden under a table stays one floor, two tables at the same height do not.
+
+use crate::hull::PlaneBasis;
+use hybridmap_geometry::Point2;
+use std::collections::VecDeque;
+
+/// Largest raster, in cells; beyond it the cells grow.
+const MAX_CELLS: usize = 8_000_000;
+
+/// A raster on a plane.
+#[derive(Debug, Clone)]
+pub struct PlaneGrid {
+    /// The plane and its in-plane axes.
+    pub basis: PlaneBasis,
+    /// In-plane coordinates of the raster's lower corner.
+    pub min: Point2,
+    /// Cell edge, metres.
+    pub cell_m: f64,
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Points of the surface per cell.
+    pub occupied: Vec<u32>,
+    /// Beams through the plane per cell.
+    pub through: Vec<u32>,
+    /// Beams that ended in front of the plane and would have met it in the cell.
+    pub shadow: Vec<u32>,
+    /// Whether a crossing surface blocks the cell.
+    pub barrier: Vec<bool>,
+}
+
+impl PlaneGrid {
+    /// A raster covering the in-plane box `[min, max]` with a closed margin of one cell.
+    pub fn new(basis: PlaneBasis, min: Point2, max: Point2, cell_m: f64) -> PlaneGrid {
+        let mut cell_m = cell_m;
+        let (w, h) = loop {
+            let w = ((max.x - min.x) / cell_m).ceil().max(0.0) as usize + 3;
+            let h = ((max.y - min.y) / cell_m).ceil().max(0.0) as usize + 3;
+            if w.saturating_mul(h) <= MAX_CELLS {
+                break (w, h);
+            }
+            cell_m *= 1.5;
+        };
+        let origin = Point2::new(min.x - cell_m, min.y - cell_m);
+        // The margin is closed: surfaces connect only within the extent of their points.
+        let barrier = (0..w * h)
+            .map(|c| {
+                let (x, y) = (c % w, c / w);
+                x == 0 || y == 0 || x + 1 == w || y + 1 == h
+            })
+            .collect();
+        PlaneGrid {
+            basis,
+            min: origin,
+            cell_m,
+            width: w,
+            height: h,
+            occupied: vec![0; w * h],
+            through: vec![0; w * h],
+            shadow: vec![0; w * h],
+            barrier,
+        }
+    }
+
+    /// Column and row of in-plane coordinates, if inside.
+    pub fn cell_xy(&self, q: &Point2) -> Option<(usize, usize)> {
+        let x = ((q.x - self.min.x) / self.cell_m).floor();
+        let y = ((q.y - self.min.y) / self.cell_m).floor();
+        let inside = x >= 0.0 && y >= 0.0 && x < self.width as f64 && y < self.height as f64;
+        inside.then_some((x as usize, y as usize))
+    }
+
+    /// Index of the cell holding in-plane coordinates `q`, if inside.
+    pub fn cell(&self, q: &Point2) -> Option<usize> {
+        self.cell_xy(q).map(|(x, y)| y * self.width + x)
+    }
+
+    /// Marks the cells a segment passes through as barrier, 4-connected so that no path
+    /// slips through it diagonally. With `extend`, the barrier goes on beyond both ends
+    /// through cells where nothing was seen (neither points nor beams), up to the first
+    /// observed cell: a wall seen only in part still divides what lies on either side.
+    pub fn mark_barrier(&mut self, a: &Point2, b: &Point2, extend: bool) {
+        let length = (b - a).norm();
+        let step = 0.25 * self.cell_m;
+        let steps = ((length / step).ceil() as usize).max(1);
+        let mut previous = None;
+        for s in 0..=steps {
+            let q = a + (b - a) * (s as f64 / steps as f64);
+            previous = self.mark_step(&q, previous, false);
+        }
+        if !extend || length < 1e-9 {
+            return;
+        }
+        let dir = (b - a) / length;
+        for (start, d) in [(*b, dir), (*a, -dir)] {
+            let mut previous = None;
+            for s in 1.. {
+                let q = start + d * (s as f64 * step);
+                match self.mark_step(&q, previous, true) {
+                    Some(cell) => previous = Some(cell),
+                    None => break,
+                }
+            }
+        }
+    }
+
+    /// Marks the cell at `q` (and the corner cell joining it to `previous`); `None` when
+    /// `q` is outside, or, with `only_unobserved`, when the cell was observed.
+    fn mark_step(
+        &mut self,
+        q: &Point2,
+        previous: Option<(i64, i64)>,
+        only_unobserved: bool,
+    ) -> Option<(i64, i64)> {
+        let x = ((q.x - self.min.x) / self.cell_m).floor() as i64;
+        let y = ((q.y - self.min.y) / self.cell_m).floor() as i64;
+        let inside = |x: i64, y: i64| {
+            x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height
+        };
+        if only_unobserved {
+            if !inside(x, y) {
+                return None;
+            }
+            let c = y as usize * self.width + x as usize;
+            if self.occupied[c] > 0 || self.through[c] > 0 || self.shadow[c] > 0 {
+                return None;
+            }
+        }
+        if let Some((px, py)) = previous {
+            if px != x && py != y {
+                self.set_barrier(x, py);
+            }
+        }
+        self.set_barrier(x, y);
+        Some((x, y))
+    }
+
+    fn set_barrier(&mut self, x: i64, y: i64) {
+        if x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height {
+            self.barrier[y as usize * self.width + x as usize] = true;
+        }
+    }
+
+    /// Whether a path may pass a cell.
+    fn passable(&self, c: usize, min_beams: u32) -> bool {
+        !self.barrier[c] && (self.occupied[c] > 0 || self.through[c] < min_beams.max(1))
+    }
+
+    /// The surfaces: for each cell, the index of the connected set it belongs to, else -1.
+    /// Occupied cells are connected through passable cells (neither barrier nor seen
+    /// through); cells in shadow pass freely, cells where nothing was observed only while a
+    /// path from an occupied cell has crossed at most `bridge_cells` of them. Occupied barrier
+    /// cells join a neighbouring surface. Surfaces are numbered in raster order.
+    pub fn components(&self, min_beams: u32, bridge_cells: usize) -> Vec<i32> {
+        let (w, h) = (self.width, self.height);
+        let neighbours = |c: usize| {
+            let (x, y) = (c % w, c / w);
+            [
+                (x > 0).then(|| c - 1),
+                (x + 1 < w).then(|| c + 1),
+                (y > 0).then(|| c - w),
+                (y + 1 < h).then(|| c + w),
+            ]
+        };
+        // Unobserved cells crossed from the nearest occupied cell (0-1 breadth-first search:
+        // occupied and shadowed cells cost nothing), up to the bridge.
+        let mut reach = vec![u32::MAX; w * h];
+        let mut queue = VecDeque::new();
+        for (c, r) in reach.iter_mut().enumerate() {
+            if self.occupied[c] > 0 && self.passable(c, min_beams) {
+                *r = 0;
+                queue.push_back(c);
+            }
+        }
+        while let Some(c) = queue.pop_front() {
+            for n in neighbours(c).into_iter().flatten() {
+                if !self.passable(n, min_beams) {
+                    continue;
+                }
+                let free = self.occupied[n] > 0 || self.shadow[n] > 0;
+                let cost = reach[c] + u32::from(!free);
+                if cost as usize > bridge_cells || cost >= reach[n] {
+                    continue;
+                }
+                reach[n] = cost;
+                if free {
+                    queue.push_front(n);
+                } else {
+                    queue.push_back(n);
+                }
+            }
+        }
+        let mut label = vec![-1i32; w * h];
+        let mut next = 0i32;
+        for start in 0..w * h {
+            if label[start] >= 0 || reach[start] != 0 || self.occupied[start] == 0 {
+                continue;
+            }
+            label[start] = next;
+            queue.push_back(start);
+            while let Some(c) = queue.pop_front() {
+                for n in neighbours(c).into_iter().flatten() {
+                    if label[n] < 0 && reach[n] != u32::MAX {
+                        label[n] = next;
+                        queue.push_back(n);
+                    }
+                }
+            }
+            next += 1;
+        }
+        // Occupied barrier cells take the surface that holds the most points in the cells
+        // around them (a wall's foot goes to the floor in front of it, not to what was seen
+        // through a door beyond).
+        let snapshot = label.clone();
+        for c in 0..w * h {
+            if snapshot[c] >= 0 || self.occupied[c] == 0 {
+                continue;
+            }
+            let (x, y) = ((c % w) as i64, (c / w) as i64);
+            let mut votes: Vec<(i32, u64)> = Vec::new();
+            for dy in -2..=2i64 {
+                for dx in -2..=2i64 {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                        continue;
+                    }
+                    let n = ny as usize * w + nx as usize;
+                    let l = snapshot[n];
+                    if l < 0 || self.occupied[n] == 0 {
+                        continue;
+                    }
+                    match votes.iter_mut().find(|(k, _)| *k == l) {
+                        Some((_, v)) => *v += u64::from(self.occupied[n]),
+                        None => votes.push((l, u64::from(self.occupied[n]))),
+                    }
+                }
+            }
+            if let Some(&(l, _)) = votes
+                .iter()
+                .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+            {
+                label[c] = l;
+            }
+        }
+        label
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hybridmap_geometry::{Plane, Vector3};
+
+    fn grid() -> PlaneGrid {
+        let plane = Plane {
+            normal: Vector3::z(),
+            d: 0.0,
+        };
+        PlaneGrid::new(
+            PlaneBasis::new(plane),
+            Point2::new(0.0, 0.0),
+            Point2::new(1.0, 1.0),
+            0.1,
+        )
+    }
+
+    fn occupy(g: &mut PlaneGrid, x0: f64, x1: f64) {
+        let mut x = x0;
+        while x < x1 {
+            for y in [0.05, 0.25, 0.45, 0.65, 0.85] {
+                if let Some(c) = g.cell(&Point2::new(x, y)) {
+                    g.occupied[c] += 1;
+                }
+            }
+            x += 0.1;
+        }
+    }
+
+    #[test]
+    fn unseen_gaps_join_seen_through_gaps_and_barriers_split() {
+        let mut g = grid();
+        occupy(&mut g, 0.05, 0.35);
+        occupy(&mut g, 0.65, 0.95);
+        // The gap between is unknown: one surface.
+        let l = g.components(1, 100);
+        let (a, b) = (
+            g.cell(&Point2::new(0.1, 0.5)),
+            g.cell(&Point2::new(0.9, 0.5)),
+        );
+        let (a, b) = (a.expect("inside"), b.expect("inside"));
+        assert_eq!(l[a], l[b]);
+        // A barrier across the gap (and the margin): two.
+        let mut split = g.clone();
+        split.mark_barrier(&Point2::new(0.5, 0.3), &Point2::new(0.51, 0.6), true);
+        let l = split.components(1, 100);
+        assert!(l[a] >= 0 && l[b] >= 0 && l[a] != l[b]);
+        // Seen through across the whole raster between them: two.
+        let mut seen = g.clone();
+        for c in 0..seen.through.len() {
+            let x = (c % seen.width) as f64 * 0.1 + seen.min.x;
+            if (0.4..0.6).contains(&(x + 0.05)) {
+                seen.through[c] = 3;
+            }
+        }
+        let l = seen.components(1, 100);
+        assert!(l[a] != l[b]);
+        // A gap wider than twice the bridge: two.
+        let l = g.components(1, 1);
+        assert!(l[a] != l[b]);
+    }
+}

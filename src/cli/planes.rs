@@ -1,0 +1,193 @@
+//! `hybridmap planes`: planes from 3D scans, classified, and the room outline.
+
+use anyhow::{Context, Result};
+use hybridmap::planes_out::{OUTPUT_FILES, PlanesJson, write_outputs};
+use hybridmap::planes_truth::{evaluate, load_truth};
+use hybridmap::scan_input::{InputOptions, is_index, load_scans};
+use hybridmap_formats::write_atomically;
+use hybridmap_planes::{PlaneLabel, PlanesConfig, pipeline};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Options of `hybridmap planes`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Point clouds (PCD, PLY, XYZ; merged by their VIEWPOINT) or a run directory's
+    /// `sweeps.json` (merged by the stops' poses).
+    #[arg(required = true, value_name = "CLOUD")]
+    pub inputs: Vec<PathBuf>,
+    /// Where to write planes.json, segmented.pcd, planes.ply and outline.svg.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Edge of the cells of the first pass, metres (default 0.5).
+    #[arg(long, value_name = "M")]
+    pub cell: Option<f64>,
+    /// Only these stops of a sweeps.json, e.g. `0,3`.
+    #[arg(long, value_delimiter = ',', value_name = "N,...")]
+    pub stops: Vec<usize>,
+    /// Where the sensor sits in each cloud's own frame, `x,y,z` metres (default: the run's
+    /// scanner mount for a sweeps.json, the cloud frame's origin for a cloud).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        value_name = "X,Y,Z",
+        allow_negative_numbers = true
+    )]
+    pub sensor: Option<Vec<f64>>,
+    /// Seed of the RANSAC draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Plane settings (TOML with the fields of the planes config; missing ones keep their defaults).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Score against the run's truth (for a sweeps.json of a simulated run): writes
+    /// evaluation.json and prints precision, recall, label accuracy and rectangle errors.
+    #[arg(long)]
+    pub evaluate: bool,
+    /// Print the time each step of the extraction took.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+/// The plane settings from the options.
+fn config(args: &Args) -> Result<PlanesConfig> {
+    let mut cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+        }
+        None => PlanesConfig::default(),
+    };
+    if let Some(cell) = args.cell {
+        cfg.cell_m = cell;
+    }
+    cfg.seed = args.seed;
+    Ok(cfg)
+}
+
+/// Runs `hybridmap planes`.
+pub fn run(args: &Args) -> Result<()> {
+    let started = Instant::now();
+    let cfg = config(args)?;
+    let options = InputOptions {
+        stops: args.stops.clone(),
+        sensor_m: args.sensor.as_ref().map(|v| [v[0], v[1], v[2]]),
+    };
+    let (set, loaded) = load_scans(&args.inputs, &options)?;
+    let load_s = started.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let map = pipeline(&set, &cfg)?;
+    let extract_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let evaluation = if args.evaluate {
+        let index = args
+            .inputs
+            .iter()
+            .find(|p| is_index(p))
+            .context("--evaluate needs a run directory's sweeps.json")?;
+        anyhow::ensure!(
+            args.inputs.len() == 1,
+            "--evaluate takes a single sweeps.json as input"
+        );
+        Some(evaluate(&map, &load_truth(index, &args.stops)?))
+    } else {
+        None
+    };
+    write_outputs(&args.out, &set, &map)?;
+    if let Some(e) = &evaluation {
+        let path = args.out.join("evaluation.json");
+        write_atomically(&path, |w| {
+            serde_json::to_writer_pretty(&mut *w, e).map_err(std::io::Error::other)?;
+            w.write_all(b"\n")
+        })?;
+    }
+    let write_s = t.elapsed().as_secs_f64();
+
+    let json = PlanesJson::of(&map);
+    println!(
+        "input        {} scans, {} points",
+        loaded.len(),
+        set.points.len()
+    );
+    println!(
+        "planes       {} ({} points on planes)",
+        map.planes.len(),
+        json.points_on_planes
+    );
+    for label in [
+        PlaneLabel::Floor,
+        PlaneLabel::Ceiling,
+        PlaneLabel::Wall,
+        PlaneLabel::WallCandidate,
+        PlaneLabel::Table,
+        PlaneLabel::Shelf,
+        PlaneLabel::Other,
+    ] {
+        let n = map.planes.iter().filter(|p| p.label == label).count();
+        if n > 0 {
+            println!("  {:<12} {n}", label.as_str());
+        }
+    }
+    println!(
+        "up           [{:.3}, {:.3}, {:.3}] ({})",
+        map.up.x,
+        map.up.y,
+        map.up.z,
+        if map.up_given {
+            "from the sensor pose"
+        } else {
+            "estimated from the planes"
+        }
+    );
+    match map.outline.room {
+        Some(r) => println!(
+            "room         centre ({:.3}, {:.3}), {:.3} x {:.3} m, yaw {:.2} deg",
+            r.center[0],
+            r.center[1],
+            r.width,
+            r.depth,
+            r.yaw.to_degrees()
+        ),
+        None => println!("room         no rectangle"),
+    }
+    if let Some(e) = &evaluation {
+        println!(
+            "detection    precision {:.3}, recall {:.3} ({} correct of {} found, {} true; planes of >= {} points)",
+            e.detection.precision,
+            e.detection.recall,
+            e.detection.correct,
+            e.detection.found,
+            e.detection.truth,
+            e.min_points
+        );
+        println!(
+            "labels       {:.4} of floor, ceiling, wall and table points right",
+            e.label_accuracy
+        );
+        if let Some(r) = e.room_errors {
+            println!(
+                "room errors  centre {:.3} m, width {:.3} m, depth {:.3} m, yaw {:.2} deg",
+                r.center_m, r.width_m, r.depth_m, r.yaw_deg
+            );
+        }
+    }
+    println!(
+        "time         load {:.3} s, extract {:.3} s, write {:.3} s",
+        load_s, extract_s, write_s
+    );
+    if args.timings {
+        for (step, s) in &map.stats.step_s {
+            println!("  {:>8.1} ms  {step}", s * 1e3);
+        }
+    }
+    println!(
+        "written      {} ({})",
+        args.out.display(),
+        OUTPUT_FILES.join(", ")
+    );
+    Ok(())
+}

@@ -1,0 +1,335 @@
+//! What `hybridmap planes` writes: `planes.json`, `segmented.pcd`, `planes.ply` and
+//! `outline.svg`, into a staging directory that is moved into place only when complete.
+//!
+//! ```text
+//! OUT/
+//!   planes.json     planes {id, label, normal, d (n.x = d), centroid, area_m2, points, hull},
+//!                   walls_2d (segments; "virtual": true closes a gap), room {center, yaw,
+//!                   width, depth}; 2D in the level frame (the input frame when up is +z)
+//!   segmented.pcd   every input point in input order: x y z plane (int32, -1 = none)
+//!   planes.ply      the points on planes, coloured by label
+//!   outline.svg     top view: walls, gaps, the room rectangle
+//! ```
+
+use hybridmap_formats::pcd::{PcdEncoding, write_pcd};
+use hybridmap_formats::ply::{PlyEncoding, write_ply};
+use hybridmap_formats::{FormatError, PointCloud, ScalarKind, write_atomically};
+use hybridmap_planes::{PlaneLabel, PlaneMap, ScanSet};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The names of the files written, in the order they are written.
+pub const OUTPUT_FILES: [&str; 4] = ["planes.json", "segmented.pcd", "planes.ply", "outline.svg"];
+
+/// Why the outputs could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanesOutError {
+    /// A file could not be written.
+    #[error(transparent)]
+    Format(#[from] FormatError),
+    /// A directory operation failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// `planes.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanesJson {
+    /// A note on frames and units.
+    pub frame: String,
+    /// The up direction used, in the input frame.
+    pub up: [f64; 3],
+    /// Whether up came from the sensor pose (else estimated from the planes).
+    pub up_from_sensor_pose: bool,
+    /// Floor height along up, metres.
+    pub floor_height_m: Option<f64>,
+    /// Ceiling height along up, metres.
+    pub ceiling_height_m: Option<f64>,
+    /// Input points.
+    pub points: usize,
+    /// Points on a plane.
+    pub points_on_planes: usize,
+    /// The planes, largest first.
+    pub planes: Vec<PlaneJson>,
+    /// Walls and wall candidates in 2D, then the virtual segments closing the gaps.
+    pub walls_2d: Vec<WallJson>,
+    /// The closed outline around the first scan position, `[x, y]` vertices.
+    pub outline: Vec<[f64; 2]>,
+    /// The fitted room rectangle.
+    pub room: Option<RoomJson>,
+}
+
+/// A plane of `planes.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlaneJson {
+    /// Id, the value of `plane` in `segmented.pcd`.
+    pub id: usize,
+    /// `floor`, `ceiling`, `wall`, `wall_candidate`, `table`, `shelf` or `other`.
+    pub label: &'static str,
+    /// Unit normal, towards the sensor.
+    pub normal: [f64; 3],
+    /// Offset: the plane is `normal . x = d`.
+    pub d: f64,
+    /// Centroid of its points.
+    pub centroid: [f64; 3],
+    /// Area of its hull, square metres.
+    pub area_m2: f64,
+    /// Points assigned to it.
+    pub points: usize,
+    /// The convex hull of its points, a polygon on the plane.
+    pub hull: Vec<[f64; 3]>,
+}
+
+/// A segment of `walls_2d`.
+#[derive(Debug, Clone, Serialize)]
+pub struct WallJson {
+    /// Start `[x, y]`.
+    pub from: [f64; 2],
+    /// End `[x, y]`.
+    pub to: [f64; 2],
+    /// The plane it comes from (`null` for a virtual segment).
+    pub plane: Option<usize>,
+    /// Whether it closes a gap.
+    #[serde(rename = "virtual")]
+    pub is_virtual: bool,
+}
+
+/// The room rectangle.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct RoomJson {
+    /// Centre `[x, y]`, metres.
+    pub center: [f64; 2],
+    /// Orientation of the `width` side, radians in `(-pi/4, pi/4]`.
+    pub yaw: f64,
+    /// Extent along `yaw`, metres.
+    pub width: f64,
+    /// Extent across, metres.
+    pub depth: f64,
+}
+
+fn round(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
+}
+
+impl PlanesJson {
+    /// The JSON view of a plane map.
+    pub fn of(map: &PlaneMap) -> Self {
+        let p3 = |p: &hybridmap_geometry::Point3| [round(p.x), round(p.y), round(p.z)];
+        let p2 = |p: &hybridmap_geometry::Point2| [round(p.x), round(p.y)];
+        PlanesJson {
+            frame: "input frame (REP-103, metres); walls_2d, outline and room in the level frame \
+                    (the input frame turned so that up is +z: the input frame itself when up \
+                    came from the sensor pose)"
+                .into(),
+            up: [map.up.x, map.up.y, map.up.z].map(round),
+            up_from_sensor_pose: map.up_given,
+            floor_height_m: map.floor_height_m.map(round),
+            ceiling_height_m: map.ceiling_height_m.map(round),
+            points: map.point_planes.len(),
+            points_on_planes: map.point_planes.iter().filter(|&&p| p >= 0).count(),
+            planes: map
+                .planes
+                .iter()
+                .enumerate()
+                .map(|(id, p)| PlaneJson {
+                    id,
+                    label: p.label.as_str(),
+                    normal: [p.plane.normal.x, p.plane.normal.y, p.plane.normal.z].map(round),
+                    d: round(p.plane.d),
+                    centroid: p3(&p.centroid),
+                    area_m2: round(p.area_m2),
+                    points: p.points,
+                    hull: p.hull.iter().map(p3).collect(),
+                })
+                .collect(),
+            walls_2d: map
+                .outline
+                .segments
+                .iter()
+                .map(|s| WallJson {
+                    from: p2(&s.segment.a),
+                    to: p2(&s.segment.b),
+                    plane: s.plane,
+                    is_virtual: s.plane.is_none(),
+                })
+                .collect(),
+            outline: map.outline.polygon.iter().map(p2).collect(),
+            room: map.outline.room.map(|r| RoomJson {
+                center: r.center.map(round),
+                yaw: round(r.yaw),
+                width: round(r.width),
+                depth: round(r.depth),
+            }),
+        }
+    }
+}
+
+/// The colour of a label in `planes.ply` and `outline.svg`.
+pub fn label_colour(label: PlaneLabel) -> [u8; 3] {
+    match label {
+        PlaneLabel::Floor => [150, 150, 150],
+        PlaneLabel::Ceiling => [90, 160, 230],
+        PlaneLabel::Wall => [235, 200, 40],
+        PlaneLabel::WallCandidate => [240, 130, 30],
+        PlaneLabel::Table => [200, 40, 40],
+        PlaneLabel::Shelf => [160, 60, 200],
+        PlaneLabel::Other => [60, 170, 90],
+    }
+}
+
+/// Writes every output file of `map` for the scans `set` into `out`, atomically: the files
+/// go to a staging directory beside `out`'s files and are moved into `out` only when all of
+/// them are written; on failure nothing is left behind.
+pub fn write_outputs(out: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| PlanesOutError::Io { path, source }
+    };
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    let staging = out.join(format!(".planes.partial-{}", std::process::id()));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
+    }
+    std::fs::create_dir(&staging).map_err(io(&staging))?;
+    let written = write_all(&staging, set, map).and_then(|()| {
+        for name in OUTPUT_FILES {
+            let (from, to) = (staging.join(name), out.join(name));
+            std::fs::rename(&from, &to).map_err(io(&to))?;
+        }
+        Ok(())
+    });
+    let _ = std::fs::remove_dir_all(&staging);
+    written
+}
+
+fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
+    let json = PlanesJson::of(map);
+    write_atomically(&dir.join("planes.json"), |w| {
+        serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+
+    let mut segmented = PointCloud::from_points(set.points.clone());
+    segmented.set_channel(
+        "plane",
+        ScalarKind::I32,
+        map.point_planes.iter().map(|&p| f64::from(p)).collect(),
+    );
+    write_pcd(&dir.join("segmented.pcd"), &segmented, PcdEncoding::Binary)?;
+
+    let on_planes: Vec<usize> = (0..set.points.len())
+        .filter(|&i| map.point_planes[i] >= 0)
+        .collect();
+    let mut coloured = PointCloud::from_points(on_planes.iter().map(|&i| set.points[i]).collect());
+    let colours: Vec<[u8; 3]> = on_planes
+        .iter()
+        .map(|&i| label_colour(map.planes[map.point_planes[i] as usize].label))
+        .collect();
+    for (k, name) in ["red", "green", "blue"].iter().enumerate() {
+        coloured.set_channel(
+            name,
+            ScalarKind::U8,
+            colours.iter().map(|c| f64::from(c[k])).collect(),
+        );
+    }
+    coloured.set_channel(
+        "plane",
+        ScalarKind::I32,
+        on_planes
+            .iter()
+            .map(|&i| f64::from(map.point_planes[i]))
+            .collect(),
+    );
+    write_ply(
+        &dir.join("planes.ply"),
+        &coloured,
+        PlyEncoding::BinaryLittleEndian,
+    )?;
+
+    let svg = outline_svg(set, map);
+    write_atomically(&dir.join("outline.svg"), |w| w.write_all(svg.as_bytes()))?;
+    Ok(())
+}
+
+/// The top view: walls and wall candidates (yellow, orange), virtual segments closing the
+/// gaps (blue), the room rectangle (red) and the scan positions (black circles).
+pub fn outline_svg(set: &ScanSet, map: &PlaneMap) -> String {
+    let level = &map.level_from_input;
+    let sensors: Vec<[f64; 2]> = set
+        .scans
+        .iter()
+        .map(|s| {
+            let p = level * s.sensor_m;
+            [p.x, p.y]
+        })
+        .collect();
+    let mut xs: Vec<f64> = Vec::new();
+    let mut ys: Vec<f64> = Vec::new();
+    for s in &map.outline.segments {
+        xs.extend([s.segment.a.x, s.segment.b.x]);
+        ys.extend([s.segment.a.y, s.segment.b.y]);
+    }
+    for p in &sensors {
+        xs.push(p[0]);
+        ys.push(p[1]);
+    }
+    let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (x0, x1, y0, y1) = if xs.is_empty() {
+        (-1.0, 1.0, -1.0, 1.0)
+    } else {
+        (lo(&xs) - 0.5, hi(&xs) + 0.5, lo(&ys) - 0.5, hi(&ys) + 0.5)
+    };
+    let scale = 800.0 / (x1 - x0).max(y1 - y0).max(1e-3);
+    // SVG's y grows downwards: flip so that +y (left) is up.
+    let px = |x: f64, y: f64| ((x - x0) * scale, (y1 - y) * scale);
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{:.0}\" \
+         viewBox=\"0 0 {:.1} {:.1}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
+        (x1 - x0) * scale,
+        (y1 - y0) * scale,
+        (x1 - x0) * scale,
+        (y1 - y0) * scale
+    );
+    for s in &map.outline.segments {
+        let (ax, ay) = px(s.segment.a.x, s.segment.a.y);
+        let (bx, by) = px(s.segment.b.x, s.segment.b.y);
+        let (colour, dash) = match s.plane.map(|p| map.planes[p].label) {
+            None => ("#1f5fd6", " stroke-dasharray=\"6 4\""),
+            Some(PlaneLabel::Wall) => ("#e0b400", ""),
+            Some(_) => ("#f08020", ""),
+        };
+        svg.push_str(&format!(
+            "<line x1=\"{ax:.1}\" y1=\"{ay:.1}\" x2=\"{bx:.1}\" y2=\"{by:.1}\" stroke=\"{colour}\" \
+             stroke-width=\"4\"{dash}/>\n"
+        ));
+    }
+    if let Some(r) = map.outline.room {
+        let (c, s) = (r.yaw.cos(), r.yaw.sin());
+        let corners: Vec<String> = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+            .iter()
+            .map(|(u, v)| {
+                let (dx, dy) = (u * r.width / 2.0, v * r.depth / 2.0);
+                let (x, y) = px(r.center[0] + c * dx - s * dy, r.center[1] + s * dx + c * dy);
+                format!("{x:.1},{y:.1}")
+            })
+            .collect();
+        svg.push_str(&format!(
+            "<polygon points=\"{}\" fill=\"none\" stroke=\"#d02020\" stroke-width=\"2\"/>\n",
+            corners.join(" ")
+        ));
+    }
+    for p in &sensors {
+        let (x, y) = px(p[0], p[1]);
+        svg.push_str(&format!(
+            "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"6\" fill=\"none\" stroke=\"black\" stroke-width=\"2\"/>\n"
+        ));
+    }
+    svg.push_str("</svg>\n");
+    svg
+}

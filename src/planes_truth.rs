@@ -1,0 +1,158 @@
+//! Scoring `hybridmap planes` on a simulated run: the per-point truth of the stops used
+//! (`truth/sweeps/NNNN.pcd`, channel `label` = surface id) and the world's surfaces and rooms
+//! (`truth/world.json`), against the planes found.
+
+use crate::run_dir::{SweepIndex, read_json};
+use crate::scan_input::{ScanInputError, run_root, selected_stops};
+use crate::world_json::WorldTruth;
+use hybridmap_formats::{FormatError, Location, read_cloud};
+use hybridmap_geometry::{Point2, Polygon2, Pose2};
+use hybridmap_planes::evaluate::{
+    Detection, LabelAccuracy, RectangleErrors, TruthPlanes, detection, rectangle_errors,
+    true_room_rectangle,
+};
+use hybridmap_planes::{PlaneLabel, PlaneMap, RoomRectangle};
+use hybridmap_world::{SurfaceLabel, SurfaceLabel as L};
+use serde::Serialize;
+use std::path::Path;
+
+/// Planes of at least this many points count in the detection scores.
+pub const MIN_POINTS: usize = 400;
+/// Overlap that makes a correct detection.
+pub const OVERLAP: f64 = 0.8;
+
+/// The truth of the stops a plane map was made from.
+#[derive(Debug, Clone)]
+pub struct StopTruth {
+    /// The world.
+    pub world: WorldTruth,
+    /// Per point, in input order: the surface hit (-1 for none).
+    pub surfaces: Vec<i32>,
+    /// The room of the first stop and its free rectangle, in the world frame.
+    pub room: Option<(u32, RoomRectangle)>,
+    /// `world_from_input` for the first stop: maps the plane map's frame to the world's.
+    pub world_from_input: Pose2,
+}
+
+/// What `evaluation.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Evaluation {
+    /// Planes counted: at least this many points.
+    pub min_points: usize,
+    /// Hoover et al.: correct detections, precision and recall.
+    pub detection: Detection,
+    /// Label accuracy on floor, ceiling, wall and table points.
+    pub labels: LabelAccuracy,
+    /// `labels`, all four classes together.
+    pub label_accuracy: f64,
+    /// The room the first stop stood in.
+    pub room: Option<u32>,
+    /// The true free rectangle of that room.
+    pub room_truth: Option<RoomRectangle>,
+    /// The rectangle found, in the world frame.
+    pub room_found: Option<RoomRectangle>,
+    /// How far apart they are.
+    pub room_errors: Option<RectangleErrors>,
+}
+
+/// Loads the truth of the selected stops of the run `index_path` belongs to.
+pub fn load_truth(index_path: &Path, stops: &[usize]) -> Result<StopTruth, ScanInputError> {
+    let root = run_root(index_path);
+    let index: SweepIndex = read_json(index_path)?;
+    let truth_path = root.join("truth/sweeps.json");
+    let truth: SweepIndex = read_json(&truth_path)?;
+    let world: WorldTruth = read_json(&root.join("truth/world.json"))?;
+    let selected = selected_stops(index_path, &index, stops)?;
+    let mut surfaces = Vec::new();
+    for &s in &selected {
+        let entry = truth.stops.get(s).ok_or_else(|| ScanInputError::NoStop {
+            path: truth_path.clone(),
+            stop: s,
+            count: truth.stops.len(),
+        })?;
+        let file = root.join("truth").join(&entry.file);
+        let cloud = read_cloud(&file)?;
+        let label = cloud.channel("label").ok_or_else(|| {
+            FormatError::invalid(&file, Location::None, "no `label` channel of surface ids")
+        })?;
+        surfaces.extend(label.values.iter().map(|&v| v as i32));
+    }
+    let first = selected.first().copied().unwrap_or(0);
+    let (found_pose, true_pose) = match (index.stops.get(first), truth.stops.get(first)) {
+        (Some(a), Some(b)) => (a.pose, b.pose),
+        _ => (Pose2::IDENTITY, Pose2::IDENTITY),
+    };
+    let room = truth
+        .stops
+        .get(first)
+        .and_then(|e| e.room)
+        .and_then(|id| room_rectangle(&world, id).map(|r| (id, r)));
+    Ok(StopTruth {
+        world,
+        surfaces,
+        room,
+        world_from_input: true_pose * found_pose.inverse(),
+    })
+}
+
+fn room_rectangle(world: &WorldTruth, id: u32) -> Option<RoomRectangle> {
+    let room = world.rooms.iter().find(|r| r.id == id)?;
+    let outline = Polygon2::new(
+        room.polygon
+            .iter()
+            .map(|p| Point2::new(p[0], p[1]))
+            .collect(),
+    );
+    let walls: Vec<_> = world
+        .surfaces
+        .iter()
+        .filter(|s| s.label == SurfaceLabel::Wall && s.room == Some(id))
+        .collect();
+    true_room_rectangle(&outline, &walls)
+}
+
+/// Scores a plane map against the truth.
+pub fn evaluate(map: &PlaneMap, truth: &StopTruth) -> Evaluation {
+    let planes = TruthPlanes::new(&truth.world.surfaces);
+    let truth_planes = planes.of_points(&truth.surfaces);
+    let detection = detection(&map.point_planes, &truth_planes, MIN_POINTS, OVERLAP);
+    let found: Vec<Option<PlaneLabel>> = map
+        .point_planes
+        .iter()
+        .map(|&p| usize::try_from(p).ok().map(|p| map.planes[p].label))
+        .collect();
+    let truth_labels: Vec<Option<L>> = truth
+        .surfaces
+        .iter()
+        .map(|&s| {
+            usize::try_from(s)
+                .ok()
+                .and_then(|s| truth.world.surfaces.get(s))
+                .map(|s| s.label)
+        })
+        .collect();
+    let labels = LabelAccuracy::new(&found, &truth_labels);
+    let room_found = map.outline.room.map(|r| {
+        let t = truth.world_from_input;
+        let c = t.transform_point(Point2::new(r.center[0], r.center[1]));
+        RoomRectangle {
+            center: [c.x, c.y],
+            yaw: hybridmap_planes::evaluate::normalize_yaw(r.yaw + t.theta),
+            ..r
+        }
+    });
+    let room_truth = truth.room.map(|(_, r)| r);
+    Evaluation {
+        min_points: MIN_POINTS,
+        detection,
+        label_accuracy: labels.overall(),
+        labels,
+        room: truth.room.map(|(id, _)| id),
+        room_truth,
+        room_found,
+        room_errors: match (room_found, room_truth) {
+            (Some(f), Some(t)) => Some(rectangle_errors(&f, &t)),
+            _ => None,
+        },
+    }
+}

@@ -1,0 +1,181 @@
+//! `hybridmap planes` end to end: on a simulated run directory, and on clouds that are
+//! truncated or garbled (a clear error naming the file, and no output left behind).
+
+use hybridmap_formats::pcd::{PcdEncoding, read_pcd, write_pcd};
+use hybridmap_formats::ply::read_ply;
+use hybridmap_formats::PointCloud;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const ROOM: &str = r#"
+name = "one_room"
+ceiling_z_m = 2.7
+[[rooms]]
+name = "office"
+polygon = [[0, 0], [5, 0], [5, 4], [0, 4]]
+[[walls]]
+from = [0, 0]
+to = [5, 0]
+[[walls]]
+from = [5, 0]
+to = [5, 4]
+[[walls]]
+from = [5, 4]
+to = [0, 4]
+[[walls]]
+from = [0, 4]
+to = [0, 0]
+[[furniture]]
+kind = "desk"
+at = [1.2, 0.46]
+yaw_deg = 180
+[[furniture]]
+kind = "sideboard"
+at = [3.6, 3.715]
+[[furniture]]
+kind = "cabinet"
+at = [4.715, 2.0]
+yaw_deg = -90
+[[tour]]
+at = [2.4, 2.1]
+scan = true
+"#;
+
+fn hybridmap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn simulate(dir: &Path) -> PathBuf {
+    let world = dir.join("room.toml");
+    std::fs::write(&world, ROOM).expect("write world");
+    let run = dir.join("run");
+    let o = hybridmap(&[
+        "simulate",
+        "--world",
+        world.to_str().expect("utf-8"),
+        "--out",
+        run.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().expect("utf-8")
+}
+
+#[test]
+fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let run = simulate(tmp.path());
+    let out = tmp.path().join("planes");
+    let o = hybridmap(&[
+        "planes",
+        path(&run.join("truth/sweeps.json")),
+        "--out",
+        path(&out),
+        "--evaluate",
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("precision") && stdout.contains("room errors"), "{stdout}");
+
+    // segmented.pcd: every input point, in input order, with its plane.
+    let input = read_pcd(&run.join("truth/sweeps/0000.pcd")).expect("the stop");
+    let segmented = read_pcd(&out.join("segmented.pcd")).expect("segmented.pcd");
+    assert_eq!(segmented.len(), input.len());
+    let plane = segmented.channel("plane").expect("a plane channel");
+    assert_eq!(plane.kind, hybridmap_formats::ScalarKind::I32);
+    let on_planes = plane.values.iter().filter(|&&v| v >= 0.0).count();
+    assert!(on_planes as f64 > 0.95 * input.len() as f64);
+
+    // planes.json: planes with their fields, walls in 2D with virtual gaps, the room.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("planes.json")).expect("json"))
+            .expect("planes.json parses");
+    let planes = json["planes"].as_array().expect("planes");
+    let labels: Vec<&str> = planes.iter().filter_map(|p| p["label"].as_str()).collect();
+    for wanted in ["floor", "ceiling", "wall", "table"] {
+        assert!(labels.contains(&wanted), "no {wanted} in {labels:?}");
+    }
+    for key in ["id", "normal", "d", "centroid", "area_m2", "points", "hull"] {
+        assert!(!planes[0][key].is_null(), "plane field {key}");
+    }
+    let walls = json["walls_2d"].as_array().expect("walls_2d");
+    assert!(walls.iter().all(|w| w["virtual"].is_boolean()));
+    let room = &json["room"];
+    let (w, d) = (
+        room["width"].as_f64().expect("width"),
+        room["depth"].as_f64().expect("depth"),
+    );
+    // The free room between wall faces: 5 x 4 m less the walls' half thickness.
+    let (w, d) = (w.max(d), w.min(d));
+    assert!((w - 4.88).abs() < 0.1 && (d - 3.88).abs() < 0.1, "{w} x {d}");
+
+    // evaluation.json and the coloured PLY.
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("evaluation.json")).expect("json"))
+            .expect("evaluation.json parses");
+    assert!(eval["detection"]["precision"].as_f64().expect("precision") >= 0.8);
+    assert!(eval["label_accuracy"].as_f64().expect("labels") >= 0.95);
+    let ply = read_ply(&out.join("planes.ply")).expect("planes.ply");
+    assert_eq!(ply.len(), on_planes);
+    assert!(ply.channel("red").is_some() && ply.channel("blue").is_some());
+    let svg = std::fs::read_to_string(out.join("outline.svg")).expect("svg");
+    assert!(svg.starts_with("<svg") && svg.contains("<polygon"));
+
+    // The odometry index with its stop selection gives the same planes (the same points,
+    // another frame): as many planes, as many points on them.
+    let out2 = tmp.path().join("planes2");
+    let o = hybridmap(&[
+        "planes",
+        path(&run.join("sweeps.json")),
+        "--stops",
+        "0",
+        "--out",
+        path(&out2),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = read_pcd(&out2.join("segmented.pcd")).expect("segmented.pcd");
+    assert_eq!(again.len(), segmented.len());
+}
+
+#[test]
+fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let points: Vec<[f32; 3]> = (0..5000)
+        .map(|i| [(i % 100) as f32 * 0.05, (i / 100) as f32 * 0.05, 0.0])
+        .collect();
+    let good = tmp.path().join("good.pcd");
+    write_pcd(&good, &PointCloud::from_points(points), PcdEncoding::Binary).expect("write");
+    let bytes = std::fs::read(&good).expect("read");
+
+    let truncated = tmp.path().join("truncated.pcd");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).expect("write");
+    let garbled = tmp.path().join("garbled.pcd");
+    let mut g = bytes.clone();
+    let at = g.windows(6).position(|w| w == b"POINTS").expect("a POINTS line");
+    g[at..at + 6].copy_from_slice(b"PO!NTS");
+    std::fs::write(&garbled, &g).expect("write");
+
+    for bad in [&truncated, &garbled] {
+        let out = tmp.path().join("out");
+        let o = hybridmap(&["planes", path(&good), path(bad), "--out", path(&out)]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{} was accepted", bad.display());
+        let name = bad.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        assert!(stderr.contains(name), "the error does not name {name}: {stderr}");
+        let left: Vec<_> = std::fs::read_dir(&out)
+            .map(|d| d.flatten().map(|e| e.file_name()).collect())
+            .unwrap_or_default();
+        assert!(left.is_empty(), "left behind: {left:?}");
+    }
+    // And a good cloud alone works, into a directory created on the way.
+    let out = tmp.path().join("deep/out");
+    let o = hybridmap(&["planes", path(&good), "--out", path(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("planes.json").is_file() && out.join("segmented.pcd").is_file());
+}
