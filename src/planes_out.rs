@@ -208,12 +208,31 @@ pub fn write_outputs(out: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), Pl
 }
 
 fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
-    let json = PlanesJson::of(map);
-    write_atomically(&dir.join("planes.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::other)?;
-        w.write_all(b"\n")
-    })?;
+    // The two clouds in parallel with the rest: their writing and syncing overlap.
+    let (clouds, small) = rayon::join(
+        || -> Result<(), PlanesOutError> {
+            let (a, b) = rayon::join(
+                || write_segmented(dir, set, map),
+                || write_coloured(dir, set, map),
+            );
+            a.and(b)
+        },
+        || -> Result<(), PlanesOutError> {
+            let json = PlanesJson::of(map);
+            write_atomically(&dir.join("planes.json"), |w| {
+                serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::other)?;
+                w.write_all(b"\n")
+            })?;
+            let svg = outline_svg(set, map);
+            write_atomically(&dir.join("outline.svg"), |w| w.write_all(svg.as_bytes()))?;
+            Ok(())
+        },
+    );
+    clouds.and(small)
+}
 
+/// `segmented.pcd`: every input point with its plane.
+fn write_segmented(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
     let mut segmented = PointCloud::from_points(set.points.clone());
     segmented.set_channel(
         "plane",
@@ -221,7 +240,11 @@ fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutE
         map.point_planes.iter().map(|&p| f64::from(p)).collect(),
     );
     write_pcd(&dir.join("segmented.pcd"), &segmented, PcdEncoding::Binary)?;
+    Ok(())
+}
 
+/// `planes.ply`: the points on planes, coloured by label.
+fn write_coloured(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
     let on_planes: Vec<usize> = (0..set.points.len())
         .filter(|&i| map.point_planes[i] >= 0)
         .collect();
@@ -237,22 +260,11 @@ fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutE
             colours.iter().map(|c| f64::from(c[k])).collect(),
         );
     }
-    coloured.set_channel(
-        "plane",
-        ScalarKind::I32,
-        on_planes
-            .iter()
-            .map(|&i| f64::from(map.point_planes[i]))
-            .collect(),
-    );
     write_ply(
         &dir.join("planes.ply"),
         &coloured,
         PlyEncoding::BinaryLittleEndian,
     )?;
-
-    let svg = outline_svg(set, map);
-    write_atomically(&dir.join("outline.svg"), |w| w.write_all(svg.as_bytes()))?;
     Ok(())
 }
 

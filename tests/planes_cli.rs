@@ -1,9 +1,9 @@
 //! `hybridmap planes` end to end: on a simulated run directory, and on clouds that are
 //! truncated or garbled (a clear error naming the file, and no output left behind).
 
+use hybridmap_formats::PointCloud;
 use hybridmap_formats::pcd::{PcdEncoding, read_pcd, write_pcd};
 use hybridmap_formats::ply::read_ply;
-use hybridmap_formats::PointCloud;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -81,7 +81,10 @@ fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(stdout.contains("precision") && stdout.contains("room errors"), "{stdout}");
+    assert!(
+        stdout.contains("precision") && stdout.contains("room errors"),
+        "{stdout}"
+    );
 
     // segmented.pcd: every input point, in input order, with its plane.
     let input = read_pcd(&run.join("truth/sweeps/0000.pcd")).expect("the stop");
@@ -113,7 +116,10 @@ fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     );
     // The free room between wall faces: 5 x 4 m less the walls' half thickness.
     let (w, d) = (w.max(d), w.min(d));
-    assert!((w - 4.88).abs() < 0.1 && (d - 3.88).abs() < 0.1, "{w} x {d}");
+    assert!(
+        (w - 4.88).abs() < 0.1 && (d - 3.88).abs() < 0.1,
+        "{w} x {d}"
+    );
 
     // evaluation.json and the coloured PLY.
     let eval: serde_json::Value =
@@ -157,7 +163,10 @@ fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).expect("write");
     let garbled = tmp.path().join("garbled.pcd");
     let mut g = bytes.clone();
-    let at = g.windows(6).position(|w| w == b"POINTS").expect("a POINTS line");
+    let at = g
+        .windows(6)
+        .position(|w| w == b"POINTS")
+        .expect("a POINTS line");
     g[at..at + 6].copy_from_slice(b"PO!NTS");
     std::fs::write(&garbled, &g).expect("write");
 
@@ -167,7 +176,10 @@ fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{} was accepted", bad.display());
         let name = bad.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        assert!(stderr.contains(name), "the error does not name {name}: {stderr}");
+        assert!(
+            stderr.contains(name),
+            "the error does not name {name}: {stderr}"
+        );
         let left: Vec<_> = std::fs::read_dir(&out)
             .map(|d| d.flatten().map(|e| e.file_name()).collect())
             .unwrap_or_default();

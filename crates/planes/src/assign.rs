@@ -44,7 +44,7 @@ pub fn assign_points(
                     let nearest = |ks: &[u32]| {
                         let mut best: Option<(f64, u32)> = None;
                         for &k in ks {
-                            let d = planes[k as usize].signed_distance(&p).abs();
+                            let d = distance(&planes[k as usize], &p).abs();
                             if d < max_distance_m && best.is_none_or(|(bd, _)| d < bd) {
                                 best = Some((d, k));
                             }
@@ -89,13 +89,13 @@ pub fn reassign_to_nearer(
             let current = usize::try_from(label)
                 .ok()
                 .and_then(|l| planes.get(l))
-                .map_or(f64::INFINITY, |pl| pl.signed_distance(&q).abs());
+                .map_or(f64::INFINITY, |pl| distance(pl, &q).abs());
             let mut best: Option<(f64, u32)> = None;
             for &(k, r) in &owned[lo..] {
                 if k != packed {
                     break;
                 }
-                let d = planes[r as usize].signed_distance(&q).abs();
+                let d = distance(&planes[r as usize], &q).abs();
                 if d < max_distance_m && d < current && best.is_none_or(|(bd, _)| d < bd) {
                     best = Some((d, r));
                 }
@@ -164,6 +164,12 @@ pub fn moments_of(points: &[[f32; 3]], indices: &[u32]) -> Moments {
         m.add(&points[i as usize]);
     }
     m
+}
+
+/// Signed distance of `p` from `plane` (inlined: the hot loops call it for every point).
+#[inline]
+pub fn distance(plane: &Plane, p: &Point3) -> f64 {
+    plane.normal.dot(&p.coords) - plane.d
 }
 
 /// A stored point in `f64`.

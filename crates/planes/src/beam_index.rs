@@ -2,6 +2,7 @@
 //! without looking at the others: bins of azimuth and elevation around the sensor.
 
 use hybridmap_geometry::{Point3, Vector3};
+use rayon::prelude::*;
 
 /// Bin edge, radians (2 degrees).
 const BIN_RAD: f64 = std::f64::consts::PI / 90.0;
@@ -19,7 +20,7 @@ pub struct BeamIndex {
 
 fn bin_of(d: &Vector3) -> Option<(usize, usize)> {
     let r = d.norm();
-    if !(r > 1e-9) {
+    if r.is_nan() || r <= 1e-9 {
         return None;
     }
     let el = (d.z / r).clamp(-1.0, 1.0).asin() + std::f64::consts::FRAC_PI_2;
@@ -33,7 +34,7 @@ impl BeamIndex {
     /// Sorts the points `range` of `points` (finite ones) by their direction from `sensor`.
     pub fn new(points: &[[f32; 3]], range: std::ops::Range<usize>, sensor: Point3) -> Self {
         let bins: Vec<Option<usize>> = points[range.clone()]
-            .iter()
+            .par_iter()
             .map(|p| {
                 let d =
                     Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) - sensor.coords;
@@ -56,10 +57,7 @@ impl BeamIndex {
                 fill[*b] += 1;
             }
         }
-        BeamIndex {
-            order,
-            start,
-        }
+        BeamIndex { order, start }
     }
 
     /// Calls `f` with every point whose direction lies within `half_angle_rad` (plus a bin)

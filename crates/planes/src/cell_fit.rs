@@ -4,6 +4,7 @@
 //! Each cell draws from its own ChaCha stream seeded by the run's seed, the pass and the
 //! cell's key, so the result does not depend on how cells are spread over threads.
 
+use crate::assign::distance;
 use crate::cells::CellGrid;
 use crate::config::PlanesConfig;
 use crate::moments::{Moments, PlaneFit};
@@ -91,7 +92,7 @@ pub fn fit_cell(
         };
         let count = scored
             .iter()
-            .filter(|p| plane.signed_distance(p).abs() < cfg.inlier_m)
+            .filter(|p| distance(&plane, p).abs() < cfg.inlier_m)
             .count();
         if best.is_none_or(|(best_count, _)| count > best_count) {
             best = Some((count, plane));
@@ -107,7 +108,7 @@ pub fn fit_cell(
         let mut moments = Moments::new(point(&points[indices[0] as usize]));
         for &i in indices {
             let p = &points[i as usize];
-            if plane.signed_distance(&point(p)).abs() < cfg.inlier_m {
+            if distance(&plane, &point(p)).abs() < cfg.inlier_m {
                 moments.add(p);
             }
         }

@@ -33,11 +33,13 @@ pub fn pack(key: CellKey) -> Option<u64> {
 pub fn key_of(p: &[f32; 3], cell_m: f64) -> Option<CellKey> {
     let mut key = [0i32; 3];
     for (k, &c) in key.iter_mut().zip(p) {
-        let v = (f64::from(c) / cell_m).floor();
-        if !v.is_finite() || v.abs() >= AXIS_OFFSET as f64 {
+        let v = f64::from(c) / cell_m;
+        if v.is_nan() || v.abs() >= (AXIS_OFFSET - 1) as f64 {
             return None;
         }
-        *k = v as i32;
+        // floor without a call into libm (the x86-64 baseline has no rounding instruction).
+        let t = v as i64;
+        *k = (if (t as f64) > v { t - 1 } else { t }) as i32;
     }
     Some(key)
 }

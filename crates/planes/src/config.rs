@@ -43,6 +43,10 @@ pub struct PlanesConfig {
     pub barrier_depth_m: f64,
     /// ... and comes at least this close to it.
     pub barrier_reach_m: f64,
+    /// A barrier goes on this far beyond the crossing surface's seen extent through anything
+    /// not seen through (a wall seen in part goes on a little), then further only through
+    /// what was not observed; 0 keeps it to the second.
+    pub barrier_extension_m: f64,
     /// Barriers of collinear pieces (a wall on both sides of a door or an opening) are
     /// joined across gaps up to this long.
     pub opening_bridge_m: f64,
@@ -93,6 +97,7 @@ impl Default for PlanesConfig {
             surface_grid_m: 0.05,
             barrier_depth_m: 1.0,
             barrier_reach_m: 0.3,
+            barrier_extension_m: 0.0,
             opening_bridge_m: 2.5,
             bridge_m: 1.0,
             see_through_margin_m: 0.08,

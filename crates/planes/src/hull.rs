@@ -85,7 +85,7 @@ pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> 
         });
     let rows_needed = ((hi - lo) / row_m).ceil();
     let mut extremes: Vec<Point2> = Vec::new();
-    if rows_needed.is_finite() && rows_needed < 1e6 {
+    if rows_needed.is_finite() && rows_needed < 2e5 {
         let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; rows_needed as usize + 1];
         for p in &pts {
             let row = &mut rows[((p.y - lo) / row_m) as usize];

@@ -10,7 +10,7 @@
 //! floor, a partition against a wall) draws a barrier along the line where it meets the
 //! plane. The connected sets of the raster are the surfaces.
 
-use crate::assign::{moments_of, point};
+use crate::assign::{distance, moments_of, point};
 use crate::beam_index::BeamIndex;
 use crate::config::PlanesConfig;
 use crate::hull::{Hull, PlaneBasis, plane_hull};
@@ -117,8 +117,8 @@ pub fn coplanar_groups(regions: &[RegionInfo], cfg: &PlanesConfig) -> Vec<Vec<us
         for (j, rj) in regions.iter().enumerate().skip(i + 1) {
             let (pj, cj) = (&rj.fit.plane, &rj.fit.centroid);
             let coplanar = pi.normal.dot(&pj.normal).abs() >= cos
-                && pi.signed_distance(cj).abs() <= cfg.merge_offset_m
-                && pj.signed_distance(ci).abs() <= cfg.merge_offset_m;
+                && distance(pi, cj).abs() <= cfg.merge_offset_m
+                && distance(pj, ci).abs() <= cfg.merge_offset_m;
             if coplanar {
                 let (a, b) = (root(&mut parent, i), root(&mut parent, j));
                 parent[a.max(b)] = a.min(b);
@@ -237,7 +237,7 @@ impl Context<'_> {
                 continue;
             }
             let o = scan.sensor_m;
-            let s_o = plane.signed_distance(&o);
+            let s_o = distance(plane, &o);
             if s_o.abs() <= margin {
                 continue;
             }
@@ -254,7 +254,7 @@ impl Context<'_> {
                     return;
                 }
                 let p = point(p);
-                let s_p = plane.signed_distance(&p) * sign;
+                let s_p = distance(plane, &p) * sign;
                 let beyond = s_p < -margin;
                 let in_front = s_p > margin && s_p < reach;
                 if !(beyond || in_front) {
@@ -268,7 +268,7 @@ impl Context<'_> {
                 }
                 let t = s_o.abs() / (s_o.abs() - s_p);
                 let x = o + (p - o) * t;
-                let x = x - n * plane.signed_distance(&x);
+                let x = x - n * distance(plane, &x);
                 if let Some(c) = grid.cell(&grid.basis.coords_of(&x)) {
                     let count = if beyond {
                         &mut grid.through[c]
@@ -288,7 +288,7 @@ impl Context<'_> {
 }
 
 /// Most points of a region looked at to judge how it lies to another plane.
-const SAMPLE_POINTS: usize = 2000;
+const SAMPLE_POINTS: usize = 1000;
 
 /// A stride through `region`'s points that visits at most [`SAMPLE_POINTS`] of them.
 fn sample<'a>(
@@ -303,10 +303,14 @@ fn sample<'a>(
         .map(|&i| point(&points[i as usize]))
 }
 
-/// The value below which a fraction `q` of the sorted `values` lie.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let k = ((sorted.len() as f64 - 1.0) * q).round() as usize;
-    sorted.get(k).copied().unwrap_or(f64::NAN)
+/// The value below which a fraction `q` of `values` lie (reorders them).
+fn quantile(values: &mut [f64], q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((values.len() as f64 - 1.0) * q).round() as usize;
+    let (_, v, _) = values.select_nth_unstable_by(k, f64::total_cmp);
+    *v
 }
 
 /// The directions from a sensor that meet a box grown by `margin`: the axis towards its
@@ -346,7 +350,7 @@ fn crosses(plane: &Plane, region: &RegionInfo, points: &[[f32; 3]], cfg: &Planes
     }
     let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in &region.hull.vertices {
-        let s = plane.signed_distance(v);
+        let s = distance(plane, v);
         a = a.min(s);
         b = b.max(s);
     }
@@ -354,13 +358,12 @@ fn crosses(plane: &Plane, region: &RegionInfo, points: &[[f32; 3]], cfg: &Planes
         return false;
     }
     let mut s: Vec<f64> = sample(points, region)
-        .map(|p| plane.signed_distance(&p))
+        .map(|p| distance(plane, &p))
         .collect();
-    s.sort_by(f64::total_cmp);
     let near = s.iter().filter(|d| d.abs() <= cfg.barrier_reach_m).count();
     near >= 3
         && near as f64 >= 0.005 * s.len() as f64
-        && quantile(&s, 0.98) - quantile(&s, 0.02) >= cfg.barrier_depth_m
+        && quantile(&mut s, 0.98) - quantile(&mut s, 0.02) >= cfg.barrier_depth_m
 }
 
 /// Draws the barriers of the coplanar crossing regions `large` on the raster, along the
@@ -392,8 +395,7 @@ fn mark_barriers(
             let mut t: Vec<f64> = sample(points, &regions[r])
                 .map(|p| dir.dot(&(p.coords - x0)))
                 .collect();
-            t.sort_by(f64::total_cmp);
-            (quantile(&t, 0.005), quantile(&t, 0.995))
+            (quantile(&mut t, 0.005), quantile(&mut t, 0.995))
         })
         .filter(|(t0, t1)| t0.is_finite() && t1.is_finite())
         .collect();
@@ -410,6 +412,6 @@ fn mark_barriers(
         let pa = nalgebra::Point3::from(x0 + dir * (t0 - pad));
         let pb = nalgebra::Point3::from(x0 + dir * (t1 + pad));
         let (qa, qb) = (grid.basis.coords_of(&pa), grid.basis.coords_of(&pb));
-        grid.mark_barrier(&qa, &qb, true);
+        grid.mark_barrier(&qa, &qb, true, cfg.barrier_extension_m);
     }
 }

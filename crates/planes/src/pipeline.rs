@@ -11,7 +11,7 @@ use crate::input::{Aabb, ScanSet};
 use crate::map::{DetectedPlane, PlaneGeometry, PlaneMap, Stats, Watch, describe, level_from};
 use crate::merge::{RegionInfo, merge_coplanar};
 use crate::outline::{WallLine, outline};
-use crate::refine::drop_points_behind;
+use crate::refine::refine_surfaces;
 use crate::region_growing::grow_regions;
 use hybridmap_geometry::{Plane, Point2, Segment2, Vector2, Vector3};
 use rayon::prelude::*;
@@ -168,7 +168,7 @@ fn surfaces(
     let mut surfaces = merge_coplanar(set, &scan_boxes(set), &regions, cfg);
     stats.surfaces = surfaces.len();
     watch.lap(stats, "coplanar merge");
-    drop_points_behind(set, &mut surfaces);
+    refine_surfaces(set, &mut surfaces);
     surfaces.retain(|s| s.len() >= cfg.min_plane_points);
     watch.lap(stats, "refinement");
     surfaces

@@ -13,6 +13,17 @@ use crate::hull::PlaneBasis;
 use hybridmap_geometry::Point2;
 use std::collections::VecDeque;
 
+/// Which cells a barrier may go on through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Extension {
+    /// Any: the barrier's own extent.
+    Always,
+    /// Any the plane was not seen through.
+    NotSeenThrough,
+    /// Only where nothing was observed.
+    Unobserved,
+}
+
 /// Largest raster, in cells; beyond it the cells grow.
 const MAX_CELLS: usize = 8_000_000;
 
@@ -74,8 +85,9 @@ impl PlaneGrid {
 
     /// Column and row of in-plane coordinates, if inside.
     pub fn cell_xy(&self, q: &Point2) -> Option<(usize, usize)> {
-        let x = ((q.x - self.min.x) / self.cell_m).floor();
-        let y = ((q.y - self.min.y) / self.cell_m).floor();
+        let x = (q.x - self.min.x) / self.cell_m;
+        let y = (q.y - self.min.y) / self.cell_m;
+        // False for NaN; truncation is the floor of the non-negative.
         let inside = x >= 0.0 && y >= 0.0 && x < self.width as f64 && y < self.height as f64;
         inside.then_some((x as usize, y as usize))
     }
@@ -86,27 +98,34 @@ impl PlaneGrid {
     }
 
     /// Marks the cells a segment passes through as barrier, 4-connected so that no path
-    /// slips through it diagonally. With `extend`, the barrier goes on beyond both ends
-    /// through cells where nothing was seen (neither points nor beams), up to the first
-    /// observed cell: a wall seen only in part still divides what lies on either side.
-    pub fn mark_barrier(&mut self, a: &Point2, b: &Point2, extend: bool) {
+    /// slips through it diagonally. With `extend`, the barrier goes on beyond both ends:
+    /// for `forced_m` through any cell the plane was not seen through (a wall seen only in
+    /// part likely goes on a little), then through cells where nothing was observed, up to
+    /// the first observed cell.
+    pub fn mark_barrier(&mut self, a: &Point2, b: &Point2, extend: bool, forced_m: f64) {
         let length = (b - a).norm();
         let step = 0.25 * self.cell_m;
         let steps = ((length / step).ceil() as usize).max(1);
         let mut previous = None;
         for s in 0..=steps {
             let q = a + (b - a) * (s as f64 / steps as f64);
-            previous = self.mark_step(&q, previous, false);
+            previous = self.mark_step(&q, previous, Extension::Always);
         }
         if !extend || length < 1e-9 {
             return;
         }
         let dir = (b - a) / length;
+        let forced = (forced_m / step).ceil() as usize;
         for (start, d) in [(*b, dir), (*a, -dir)] {
             let mut previous = None;
             for s in 1.. {
                 let q = start + d * (s as f64 * step);
-                match self.mark_step(&q, previous, true) {
+                let mode = if s <= forced {
+                    Extension::NotSeenThrough
+                } else {
+                    Extension::Unobserved
+                };
+                match self.mark_step(&q, previous, mode) {
                     Some(cell) => previous = Some(cell),
                     None => break,
                 }
@@ -115,24 +134,30 @@ impl PlaneGrid {
     }
 
     /// Marks the cell at `q` (and the corner cell joining it to `previous`); `None` when
-    /// `q` is outside, or, with `only_unobserved`, when the cell was observed.
+    /// `q` is outside, or when `mode` forbids the cell.
     fn mark_step(
         &mut self,
         q: &Point2,
         previous: Option<(i64, i64)>,
-        only_unobserved: bool,
+        mode: Extension,
     ) -> Option<(i64, i64)> {
         let x = ((q.x - self.min.x) / self.cell_m).floor() as i64;
         let y = ((q.y - self.min.y) / self.cell_m).floor() as i64;
         let inside = |x: i64, y: i64| {
             x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height
         };
-        if only_unobserved {
+        if mode != Extension::Always {
             if !inside(x, y) {
                 return None;
             }
             let c = y as usize * self.width + x as usize;
-            if self.occupied[c] > 0 || self.through[c] > 0 || self.shadow[c] > 0 {
+            let seen_through = self.occupied[c] == 0 && self.through[c] > 0;
+            let observed = self.occupied[c] > 0 || self.through[c] > 0 || self.shadow[c] > 0;
+            let stop = match mode {
+                Extension::NotSeenThrough => seen_through,
+                _ => observed,
+            };
+            if stop {
                 return None;
             }
         }
@@ -301,7 +326,7 @@ mod tests {
         assert_eq!(l[a], l[b]);
         // A barrier across the gap (and the margin): two.
         let mut split = g.clone();
-        split.mark_barrier(&Point2::new(0.5, 0.3), &Point2::new(0.51, 0.6), true);
+        split.mark_barrier(&Point2::new(0.5, 0.3), &Point2::new(0.51, 0.6), true, 0.0);
         let l = split.components(1, 100);
         assert!(l[a] >= 0 && l[b] >= 0 && l[a] != l[b]);
         // Seen through across the whole raster between them: two.

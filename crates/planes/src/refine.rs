@@ -1,13 +1,15 @@
-//! Points behind a plane leave it: the edge of a table's board, 3 cm below its top, lies
-//! within the inlier distance of the top, but a beam's range noise moves a point of the top
-//! only by `sigma * |cos(incidence)|` along the normal. A point farther behind the plane
-//! (away from the sensor) than three times that is on something else.
+//! Points off a plane by more than their beam's noise leave it: the edge of a table's
+//! board, 3 cm below its top, lies within the inlier distance of the top, but a beam's range
+//! noise moves a point of the top only by `sigma * |cos(incidence)|` along the normal. A
+//! point farther off the plane than three times that (at least 5 mm) is on something else:
+//! the board's edge, the wall behind a sideboard, what stands on a table. Each surface is
+//! refitted to the points within that band first.
 //!
 //! The noise is estimated from the points in front of the large planes, which only noise
 //! puts there; where the sensor positions do not explain it (a registered cloud without
 //! its viewpoints) a plain distance noise is used instead.
 
-use crate::assign::{moments_of, point};
+use crate::assign::{distance, moments_of, point};
 use crate::input::ScanSet;
 use hybridmap_geometry::{Plane, Point3};
 use rayon::prelude::*;
@@ -35,7 +37,7 @@ fn residuals(set: &ScanSet, members: &[u32], plane: &Plane) -> Vec<(f64, f64)> {
                 .map_or((usize::MAX, Point3::origin()), |s| {
                     (s.points_end, s.sensor_m)
                 });
-            current = Some((end, sensor, plane.signed_distance(&sensor).signum()));
+            current = Some((end, sensor, distance(plane, &sensor).signum()));
         }
         let (_, sensor, side) = current.unwrap_or((0, Point3::origin(), 1.0));
         let p = point(&set.points[i]);
@@ -46,7 +48,7 @@ fn residuals(set: &ScanSet, members: &[u32], plane: &Plane) -> Vec<(f64, f64)> {
         } else {
             1.0
         };
-        out.push((plane.signed_distance(&p) * side, cos));
+        out.push((distance(plane, &p) * side, cos));
     }
     out
 }
@@ -71,9 +73,9 @@ fn tolerance(noise: Noise, cos: f64) -> f64 {
     (3.0 * along_normal).max(MIN_DEPTH_M)
 }
 
-/// Refits each surface to its points within the noise of the plane (twice), then removes
-/// the points lying behind it by more than their beams' noise.
-pub fn drop_points_behind(set: &ScanSet, surfaces: &mut [Vec<u32>]) {
+/// Refits each surface to its points within the noise of the plane, then removes the
+/// points lying farther off it than their beams' noise.
+pub fn refine_surfaces(set: &ScanSet, surfaces: &mut [Vec<u32>]) {
     let fits: Vec<Option<Plane>> = surfaces
         .par_iter()
         .map(|m| moments_of(&set.points, m).fit().map(|f| f.plane))
@@ -86,32 +88,26 @@ pub fn drop_points_behind(set: &ScanSet, surfaces: &mut [Vec<u32>]) {
     let Some(sigma) = noise(&first, surfaces) else {
         return;
     };
-    surfaces
-        .par_iter_mut()
-        .zip(fits)
-        .for_each(|(members, fit)| {
-            let Some(mut plane) = fit else { return };
-            for _ in 0..2 {
-                let r = residuals(set, members, &plane);
-                let core: Vec<u32> = members
-                    .iter()
-                    .zip(&r)
-                    .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
-                    .map(|(&i, _)| i)
-                    .collect();
-                match moments_of(&set.points, &core).fit() {
-                    Some(f) => plane = f.plane,
-                    None => return,
-                }
-            }
-            let r = residuals(set, members, &plane);
-            *members = members
-                .iter()
-                .zip(&r)
-                .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
-                .map(|(&i, _)| i)
-                .collect();
-        });
+    surfaces.par_iter_mut().zip(first).for_each(|(members, r)| {
+        let Some(r) = r else { return };
+        // Refit to the points within the noise, then keep those within it of the new plane.
+        let core: Vec<u32> = members
+            .iter()
+            .zip(&r)
+            .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
+            .map(|(&i, _)| i)
+            .collect();
+        let Some(fit) = moments_of(&set.points, &core).fit() else {
+            return;
+        };
+        let r = residuals(set, members, &fit.plane);
+        *members = members
+            .iter()
+            .zip(&r)
+            .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
+            .map(|(&i, _)| i)
+            .collect();
+    });
 }
 
 /// The noise from the points in front of large planes, which only noise puts there. If

@@ -1,6 +1,7 @@
 //! Region growing: the planes of neighbouring cells are fused into regions while they agree
 //! with the region's plane in angle and offset; regions supported by few cells are dropped.
 
+use crate::assign::distance;
 use crate::cell_fit::CellPlane;
 use crate::cells::CellGrid;
 use crate::config::PlanesConfig;
@@ -68,7 +69,7 @@ pub fn grow_regions(
                 };
                 let plane = &region.fit.plane;
                 let parallel = plane.normal.dot(&cand.fit.plane.normal).abs() >= cos_angle;
-                let near = plane.signed_distance(&cand.fit.centroid).abs() <= cfg.grow_offset_m;
+                let near = distance(plane, &cand.fit.centroid).abs() <= cfg.grow_offset_m;
                 if !(parallel && near) {
                     continue;
                 }

@@ -74,13 +74,12 @@ fn the_pcl_room_scan_yields_its_floor_and_ceiling() {
     assert!(map.up.z > 0.99, "up {:?}", map.up);
     assert!(ceiling.centroid.z - floor.centroid.z > 2.0);
     assert!(floor.points > 5000 && ceiling.points > 5000);
-    assert!(
-        map.planes
-            .iter()
-            .filter(|p| p.label == PlaneLabel::Wall)
-            .count()
-            >= 2
-    );
+    let walls = map
+        .planes
+        .iter()
+        .filter(|p| matches!(p.label, PlaneLabel::Wall | PlaneLabel::WallCandidate))
+        .count();
+    assert!(walls >= 2, "{walls} walls and wall candidates");
 }
 
 #[test]
