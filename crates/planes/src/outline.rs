@@ -7,7 +7,8 @@
 //! furniture fronts, where no wall is seen), and the runs of rays on one segment, in angular
 //! order, are the outline's visible parts. The rectangle's orientation is the dominant
 //! direction of those parts (modulo 90 degrees); each of its sides lies on the line with the
-//! most visible wall length on that side.
+//! most visible wall length on that side, leaving out lines seen only through a gap of a
+//! nearer one (a wall beyond an opening).
 
 use crate::config::PlanesConfig;
 use hybridmap_geometry::{Point2, Segment2, Vector2, normalize_angle};
@@ -59,12 +60,27 @@ pub struct Outline {
     pub room: Option<RoomRectangle>,
 }
 
+/// Collinear lines on one side of the room, as the rectangle fit weighs them.
+struct Cluster {
+    /// Visible length, metres.
+    length: f64,
+    /// Mean offset from the centre along the side's normal.
+    offset: f64,
+    /// Angular span of the lines' segments from the centre.
+    span: [f64; 2],
+    /// The runs of rays ending on them.
+    runs: Vec<(Point2, Point2)>,
+    /// Whether any of them reaches the ceiling.
+    tall: bool,
+}
+
 /// A run of rays ending on one segment.
 #[derive(Debug, Clone, Copy)]
 struct Run {
     line: usize,
     first: Point2,
     last: Point2,
+    rays: usize,
 }
 
 /// Traces the outline around `center` and fits the room rectangle.
@@ -123,11 +139,15 @@ fn trace(lines: &[WallLine], center: &Point2, rays: usize) -> Vec<Run> {
         let Some((s, line)) = hit else { continue };
         let p = center + dir * s;
         match runs.last_mut() {
-            Some(run) if run.line == line => run.last = p,
+            Some(run) if run.line == line => {
+                run.last = p;
+                run.rays += 1;
+            }
             _ => runs.push(Run {
                 line,
                 first: p,
                 last: p,
+                rays: 1,
             }),
         }
     }
@@ -135,6 +155,7 @@ fn trace(lines: &[WallLine], center: &Point2, rays: usize) -> Vec<Run> {
     if runs.len() > 1 && runs[0].line == runs[runs.len() - 1].line {
         if let Some(last) = runs.pop() {
             runs[0].first = last.first;
+            runs[0].rays += last.rays;
         }
     }
     runs
@@ -143,10 +164,12 @@ fn trace(lines: &[WallLine], center: &Point2, rays: usize) -> Vec<Run> {
 /// Fits the rectangle to the runs: orientation from their directions, sides on the
 /// best-supported lines.
 fn fit_rectangle(lines: &[WallLine], runs: &[Run], center: &Point2) -> Option<RoomRectangle> {
-    // Visible length per line.
+    // Visible length per line, and its runs.
     let mut seen = vec![0.0f64; lines.len()];
+    let mut runs_of: Vec<Vec<(Point2, Point2)>> = vec![Vec::new(); lines.len()];
     for run in runs {
         seen[run.line] += (run.last - run.first).norm();
+        runs_of[run.line].push((run.first, run.last));
     }
     let (mut s, mut c) = (0.0, 0.0);
     for (l, &w) in lines.iter().zip(&seen) {
@@ -168,28 +191,80 @@ fn fit_rectangle(lines: &[WallLine], runs: &[Run], center: &Point2) -> Option<Ro
     let mut sides = [[0.0f64; 2]; 2];
     for (k, normal) in [axis[1], axis[0]].iter().enumerate() {
         for (side, sign) in [(0, -1.0), (1, 1.0)] {
-            let mut candidates: Vec<(f64, f64)> = Vec::new();
-            for (l, &w) in lines.iter().zip(&seen) {
+            let mut candidates: Vec<(usize, f64, f64)> = Vec::new();
+            for (i, (l, &w)) in lines.iter().zip(&seen).enumerate() {
                 let d = l.segment.direction();
                 if w <= 0.0 || d.dot(normal).abs() > (1.0 - parallel_cos * parallel_cos).sqrt() {
                     continue;
                 }
                 let offset = (l.segment.midpoint() - center).dot(normal);
                 if offset * sign > 0.0 {
-                    candidates.push((offset, w));
+                    candidates.push((i, offset, w));
                 }
             }
-            // The cluster (within 0.1 m) with the most visible length; the outer on ties.
-            let best = candidates
+            // Angles as seen from the centre, zero straight towards this side.
+            let forward = *normal * sign;
+            let left = Vector2::new(-forward.y, forward.x);
+            let angle = |p: &Point2| {
+                let v = p - center;
+                left.dot(&v).atan2(forward.dot(&v))
+            };
+            // Clusters of lines within 0.1 m: (visible length, mean offset, angular span of
+            // their segments, their runs).
+            let clusters: Vec<Cluster> = candidates
                 .iter()
-                .map(|&(o, _)| {
-                    let (sw, swo) = candidates
+                .map(|&(_, o, _)| {
+                    let near: Vec<&(usize, f64, f64)> = candidates
                         .iter()
-                        .filter(|(p, _)| (p - o).abs() <= 0.1)
-                        .fold((0.0, 0.0), |(a, b), (p, w)| (a + w, b + w * p));
-                    (sw, swo / sw)
+                        .filter(|(_, p, _)| (p - o).abs() <= 0.1)
+                        .collect();
+                    let sw: f64 = near.iter().map(|c| c.2).sum();
+                    let offset = near.iter().map(|c| c.2 * c.1).sum::<f64>() / sw;
+                    let mut span = [f64::INFINITY, f64::NEG_INFINITY];
+                    let mut seen_runs = Vec::new();
+                    let tall = near.iter().any(|c| lines[c.0].reaches_ceiling);
+                    for c in &near {
+                        for p in [lines[c.0].segment.a, lines[c.0].segment.b] {
+                            let a = angle(&p);
+                            span = [span[0].min(a), span[1].max(a)];
+                        }
+                        seen_runs.extend(runs_of[c.0].iter().copied());
+                    }
+                    Cluster {
+                        length: sw,
+                        offset,
+                        span,
+                        runs: seen_runs,
+                        tall,
+                    }
                 })
-                .max_by(|a, b| a.0.total_cmp(&b.0).then(a.1.abs().total_cmp(&b.1.abs())))?;
+                .collect();
+            // A cluster seen only within the span of a nearer wall lies beyond it (a wall
+            // seen through an opening of the room's own); the rest compete on length, the
+            // outer winning ties.
+            let behind = |c: &Cluster| {
+                clusters.iter().any(|n| {
+                    n.tall
+                        && n.offset.abs() < c.offset.abs() - 0.2
+                        && c.runs.iter().all(|(a, b)| {
+                            let (a, b) = (angle(a), angle(b));
+                            a.min(b) >= n.span[0] && a.max(b) <= n.span[1]
+                        })
+                })
+            };
+            // Without any line on a side (a hallway's far end out of range), the outline's
+            // farthest extent that way closes the rectangle, as a virtual side.
+            let farthest = runs
+                .iter()
+                .flat_map(|r| [r.first, r.last])
+                .map(|p| (p - center).dot(normal))
+                .fold(0.0f64, |a, o| if o * sign > a * sign { o } else { a });
+            let best = clusters
+                .iter()
+                .filter(|c| !behind(c))
+                .map(|c| (c.length, c.offset))
+                .max_by(|a, b| a.0.total_cmp(&b.0).then(a.1.abs().total_cmp(&b.1.abs())))
+                .unwrap_or((0.0, farthest));
             sides[k][side] = best.1;
         }
     }
