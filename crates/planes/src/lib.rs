@@ -10,8 +10,8 @@
 //!    regions of few cells dropped; `assign`: points to their region's plane; the same once
 //!    more with finer cells on the points left over;
 //! 4. `merge`: coplanar regions merged into one surface unless the scan proves them apart
-//!    (`plane_grid`); points behind a plane by more than their beam's noise leave it
-//!    (`refine`);
+//!    (`plane_grid`, `barriers`, `beam_index`); points off a plane by more than their
+//!    beam's noise leave it (`refine`);
 //! 5. `gravity`: up from the sensor pose, or estimated from the dominant planes;
 //! 6. `classify`: floor, ceiling, wall, wall candidate, table, shelf, other;
 //! 7. `outline`: walls in 2D, gaps closed by virtual segments, the room rectangle;
@@ -19,6 +19,7 @@
 //! and `evaluate` scores the result against per-point truth.
 
 mod assign;
+mod barriers;
 mod beam_index;
 mod cell_fit;
 mod cells;
