@@ -79,7 +79,7 @@ fn slam_writes_a_map_and_one_pose_per_front_scan_and_eval_scores_it() {
 
     let map = read_map(&out.join("map.yaml")).expect("map_server map");
     assert!((map.resolution_m - 0.035).abs() < 1e-12);
-    assert!(map.cells.iter().any(|&c| c == 100) && map.cells.iter().any(|&c| c == 0));
+    assert!(map.cells.contains(&100) && map.cells.contains(&0));
     assert!(out.join("map.png").exists() && out.join("map.pgm").exists());
 
     let trajectory = read_tum(&out.join("trajectory.tum")).expect("trajectory");
