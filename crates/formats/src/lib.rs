@@ -14,6 +14,8 @@ pub mod map_server;
 pub mod pcd;
 pub mod ply;
 mod scalar;
+#[cfg(test)]
+mod test_strategies;
 pub mod tum;
 pub mod xyz;
 

@@ -1219,31 +1219,7 @@ mod tests {
         Ok(())
     }
 
-    fn kind_strategy() -> impl Strategy<Value = ScalarKind> {
-        prop_oneof![
-            Just(ScalarKind::I8),
-            Just(ScalarKind::U8),
-            Just(ScalarKind::I16),
-            Just(ScalarKind::U16),
-            Just(ScalarKind::I32),
-            Just(ScalarKind::U32),
-            Just(ScalarKind::F32),
-            Just(ScalarKind::F64),
-        ]
-    }
-
-    fn value_for(kind: ScalarKind, raw: u64, f: f64) -> f64 {
-        match kind {
-            ScalarKind::I8 => f64::from(raw as i8),
-            ScalarKind::U8 => f64::from(raw as u8),
-            ScalarKind::I16 => f64::from(raw as i16),
-            ScalarKind::U16 => f64::from(raw as u16),
-            ScalarKind::I32 => f64::from(raw as i32),
-            ScalarKind::U32 => f64::from(raw as u32),
-            ScalarKind::F32 => f64::from(f as f32),
-            ScalarKind::F64 => f,
-        }
-    }
+    use crate::test_strategies::{kind_strategy, value_for};
 
     prop_compose! {
         fn cloud_strategy()(
