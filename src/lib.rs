@@ -11,4 +11,5 @@ pub mod planes_out;
 pub mod planes_truth;
 pub mod run_dir;
 pub mod scan_input;
+pub mod topology_out;
 pub mod world_json;

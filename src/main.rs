@@ -23,6 +23,8 @@ enum Command {
     Eval(cli::eval::Args),
     /// 3D features: planes from the rotating scanner, classified (floor, ceiling, walls, tables), and the room outline.
     Planes(cli::planes::Args),
+    /// Topological map: rooms and doors of an occupancy map or floor plan (rooms.png, topology.json, topology.svg).
+    Rooms(cli::rooms::Args),
     /// Run the pipeline on the embedded office and print a summary.
     Demo(cli::demo::Args),
 }
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
         Command::Slam(args) => cli::slam::run(&args),
         Command::Eval(args) => cli::eval::run(&args),
         Command::Planes(args) => cli::planes::run(&args),
+        Command::Rooms(args) => cli::rooms::run(&args),
         Command::Demo(args) => cli::demo::run(&args),
     };
     match result {

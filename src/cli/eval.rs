@@ -2,8 +2,13 @@
 
 use anyhow::Result;
 use hybridmap_eval::evaluate_trajectory;
+use hybridmap_formats::label_image::read_label_png;
+use hybridmap_formats::map_server::read_grayscale;
 use hybridmap_formats::tum::read_tum;
-use std::path::PathBuf;
+use hybridmap_topology::evaluate::{
+    DoorScores, RoomScores, door_scores, doors_of_labels, label_components, room_scores, true_doors,
+};
+use std::path::{Path, PathBuf};
 
 /// Options of `hybridmap eval`.
 #[derive(clap::Args)]
@@ -26,6 +31,29 @@ enum What {
         /// Length of the stretches for relative errors, metres.
         #[arg(long, default_value_t = 1.0)]
         segment: f64,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Room segmentation scores as the IPA benchmark computes them (per-room recall and
+    /// precision), and the door F1 when the plain map is given.
+    Rooms {
+        /// The segmentation: a label image (16-bit ids as `hybridmap rooms` writes, 8-bit
+        /// ids, or one colour per room), 0 = no room.
+        rooms: PathBuf,
+        /// The ground truth: free pixels (above 250) cut into rooms by black lines across
+        /// the doorways; 4-connected regions of at least 100 pixels are the rooms.
+        truth: PathBuf,
+        /// The plain map the truth was drawn on: where it is free and the truth is not, the
+        /// truth's door lines are; found doors are where two rooms touch.
+        #[arg(long, value_name = "MAP.png")]
+        map: Option<PathBuf>,
+        /// Cell size, metres, for the door matching distance [default: 0.05].
+        #[arg(long, value_name = "M", default_value_t = 0.05)]
+        resolution: f64,
+        /// A found door matches a true one within this distance, metres.
+        #[arg(long, value_name = "M", default_value_t = 0.5)]
+        door_tolerance: f64,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -68,5 +96,90 @@ pub fn run(args: &Args) -> Result<()> {
             }
             Ok(())
         }
+        What::Rooms {
+            rooms,
+            truth,
+            map,
+            resolution,
+            door_tolerance,
+            json,
+        } => {
+            let e = evaluate_rooms(rooms, truth, map.as_deref(), *resolution, *door_tolerance)?;
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&e)?);
+            } else {
+                let r = &e.rooms;
+                println!("rooms found   {} (truth {})", r.found_rooms, r.true_rooms);
+                println!("recall        {:.1} %", 100.0 * r.recall);
+                println!("precision     {:.1} %", 100.0 * r.precision);
+                if let Some(d) = &e.doors {
+                    println!(
+                        "doors         {} found, {} true, {} matched: precision {:.3}, recall {:.3}, F1 {:.3}",
+                        d.found_doors, d.true_doors, d.matched, d.precision, d.recall, d.f1
+                    );
+                }
+            }
+            Ok(())
+        }
     }
+}
+
+/// Room and door scores of a segmentation.
+#[derive(serde::Serialize)]
+pub struct RoomEvaluation {
+    /// Per-room recall and precision.
+    pub rooms: RoomScores,
+    /// Door detection, when the plain map was given.
+    pub doors: Option<DoorScores>,
+}
+
+/// Scores the label image `rooms` against the ground truth image `truth` (see `eval rooms`).
+pub fn evaluate_rooms(
+    rooms: &Path,
+    truth: &Path,
+    map: Option<&Path>,
+    resolution_m: f64,
+    door_tolerance_m: f64,
+) -> Result<RoomEvaluation> {
+    let (w, h, found) = read_label_png(rooms)?;
+    let (tw, th, truth_pixels) = read_grayscale(truth)?;
+    if (tw, th) != (w, h) {
+        anyhow::bail!(
+            "{} is {w} x {h} pixels but {} is {tw} x {th}",
+            rooms.display(),
+            truth.display()
+        );
+    }
+    let truth_free: Vec<bool> = truth_pixels.iter().map(|&v| v > 250).collect();
+    let (truth_labels, _) = label_components(&truth_free, w, h, 100);
+    let room_scores = room_scores(&found, &truth_labels);
+    let doors = match map {
+        None => None,
+        Some(map) => {
+            let (mw, mh, map_pixels) = read_grayscale(map)?;
+            if (mw, mh) != (w, h) {
+                anyhow::bail!(
+                    "{} is {mw} x {mh} pixels but {} is {w} x {h}",
+                    map.display(),
+                    rooms.display()
+                );
+            }
+            let map_free: Vec<bool> = map_pixels.iter().map(|&v| v > 250).collect();
+            let true_doors = true_doors(&map_free, &truth_free, w, h, 3);
+            let found_doors: Vec<(f64, f64)> = doors_of_labels(&found, w, h, 2)
+                .into_iter()
+                .map(|d| d.centre)
+                .collect();
+            Some(door_scores(
+                &found_doors,
+                &true_doors,
+                w,
+                door_tolerance_m / resolution_m,
+            ))
+        }
+    };
+    Ok(RoomEvaluation {
+        rooms: room_scores,
+        doors,
+    })
 }

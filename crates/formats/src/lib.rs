@@ -9,6 +9,7 @@ mod atomic;
 pub mod carmen;
 mod cloud;
 mod error;
+pub mod label_image;
 pub mod lzf;
 pub mod map_server;
 pub mod pcd;

@@ -419,8 +419,13 @@ pub fn write_map(yaml_path: &Path, map: &OccupancyMap) -> Result<(), FormatError
 /// Writes the map as an 8-bit grey PNG with the `map_saver` convention (top row first;
 /// occupied 0, free 254, other 205), atomically.
 pub fn write_png(path: &Path, map: &OccupancyMap) -> Result<(), FormatError> {
-    map.check()
-        .map_err(|m| FormatError::invalid(path, Location::None, m))?;
+    let png = png_bytes(map).map_err(|m| FormatError::invalid(path, Location::None, m))?;
+    write_bytes_atomically(path, &png)
+}
+
+/// The map as the bytes of an 8-bit grey PNG, as [`write_png`] writes it.
+pub fn png_bytes(map: &OccupancyMap) -> Result<Vec<u8>, String> {
+    map.check()?;
     let mut png = Vec::new();
     let encoder = image::codecs::png::PngEncoder::new(&mut png);
     image::ImageEncoder::write_image(
@@ -430,8 +435,8 @@ pub fn write_png(path: &Path, map: &OccupancyMap) -> Result<(), FormatError> {
         map.height as u32,
         image::ExtendedColorType::L8,
     )
-    .map_err(|e| FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}")))?;
-    write_bytes_atomically(path, &png)
+    .map_err(|e| format!("cannot encode PNG: {e}"))?;
+    Ok(png)
 }
 
 #[cfg(test)]

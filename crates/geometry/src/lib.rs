@@ -6,6 +6,7 @@
 //! `world_from_sensor = world_from_robot * robot_from_sensor`.
 
 mod angle;
+mod distance_transform;
 mod plane;
 mod polygon;
 mod pose2;
@@ -13,9 +14,10 @@ mod progress;
 mod segment;
 
 pub use angle::{angle_diff, normalize_angle};
+pub use distance_transform::squared_distance_transform;
 pub use nalgebra;
 pub use plane::Plane;
-pub use polygon::Polygon2;
+pub use polygon::{Polygon2, convex_hull};
 pub use pose2::Pose2;
 pub use progress::{NoProgress, Progress};
 pub use segment::Segment2;

@@ -1,6 +1,7 @@
 //! The outline of a plane's points: their convex hull in the plane's own 2D coordinates,
 //! and its area.
 
+pub use hybridmap_geometry::convex_hull;
 use hybridmap_geometry::{Plane, Point2, Point3, Polygon2, Vector3};
 
 /// Two unit vectors spanning a plane, `u x v = normal`, chosen the same way for the same
@@ -38,38 +39,6 @@ impl PlaneBasis {
     pub fn point_at(&self, q: &Point2) -> Point3 {
         Point3::from(self.plane.normal * self.plane.d + self.u * q.x + self.v * q.y)
     }
-}
-
-/// The convex hull of 2D points, counter-clockwise, without collinear vertices
-/// (Andrew's monotone chain). Fewer than three distinct points give them back.
-pub fn convex_hull(points: &[Point2]) -> Vec<Point2> {
-    let mut pts: Vec<Point2> = points.to_vec();
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let cross =
-        |o: &Point2, a: &Point2, b: &Point2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
-    let mut hull: Vec<Point2> = Vec::with_capacity(2 * pts.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for p in iter {
-            while hull.len() >= start + 2
-                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(*p);
-        }
-        hull.pop();
-    }
-    hull
 }
 
 /// The convex hull of many points, computed from the extreme points of each row of height

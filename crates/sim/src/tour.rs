@@ -2,7 +2,7 @@
 //! timing of a differential-drive robot that turns in place and drives straight.
 
 use crate::config::MotionConfig;
-use hybridmap_geometry::{Point2, Pose2, angle_diff};
+use hybridmap_geometry::{Point2, Pose2, angle_diff, squared_distance_transform};
 use hybridmap_world::World;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -189,7 +189,7 @@ impl Grid {
                 }
             }
         }
-        let clearance_m = distance_transform(&free, w, h)
+        let clearance_m = squared_distance_transform(&free, w, h)
             .into_iter()
             .map(|d2| d2.sqrt() * res)
             .collect();
@@ -240,66 +240,6 @@ impl Grid {
             }
         }
         best.map(|(_, i)| i)
-    }
-}
-
-/// Squared Euclidean distance (in cells) from every cell to the nearest blocked one,
-/// by Felzenszwalb and Huttenlocher's separable transform.
-fn distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64> {
-    let inf = 1e20;
-    let mut g: Vec<f64> = free.iter().map(|&f| if f { inf } else { 0.0 }).collect();
-    let mut line = vec![0.0; w.max(h)];
-    let mut out = vec![0.0; w.max(h)];
-    for c in 0..w {
-        for r in 0..h {
-            line[r] = g[r * w + c];
-        }
-        dt_1d(&line[..h], &mut out[..h]);
-        for r in 0..h {
-            g[r * w + c] = out[r];
-        }
-    }
-    for r in 0..h {
-        line[..w].copy_from_slice(&g[r * w..(r + 1) * w]);
-        dt_1d(&line[..w], &mut out[..w]);
-        g[r * w..(r + 1) * w].copy_from_slice(&out[..w]);
-    }
-    g
-}
-
-/// One dimension of the squared distance transform: lower envelope of parabolas.
-fn dt_1d(f: &[f64], d: &mut [f64]) {
-    let n = f.len();
-    if n == 0 {
-        return;
-    }
-    let mut v = vec![0usize; n];
-    let mut z = vec![0.0f64; n + 1];
-    let mut k = 0usize;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    let parabola = |q: usize, p: usize| {
-        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
-    };
-    for q in 1..n {
-        let mut s = parabola(q, v[k]);
-        // z[0] is minus infinity, so this stops at k = 0 at the latest.
-        while s <= z[k] {
-            k -= 1;
-            s = parabola(q, v[k]);
-        }
-        k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f64::INFINITY;
-    }
-    k = 0;
-    for (q, dq) in d.iter_mut().enumerate() {
-        while z[k + 1] < q as f64 {
-            k += 1;
-        }
-        let p = v[k];
-        *dq = (q as f64 - p as f64).powi(2) + f[p];
     }
 }
 
@@ -656,22 +596,4 @@ fn auto_stop(grid: &Grid, room: &hybridmap_world::Room, radius: f64) -> Result<P
         .copied()
         .unwrap_or(cells[0]);
     Ok(grid.centre(best))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn distance_transform_is_exact_on_a_line() {
-        let mut free = vec![true; 7];
-        free[0] = false;
-        let d = distance_transform(&free, 7, 1);
-        assert_eq!(d, vec![0.0, 1.0, 4.0, 9.0, 16.0, 25.0, 36.0]);
-        let mut free = vec![true; 25];
-        free[12] = false;
-        let d = distance_transform(&free, 5, 5);
-        assert_eq!(d[0], 8.0);
-        assert_eq!(d[13], 1.0);
-    }
 }

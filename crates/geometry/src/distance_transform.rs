@@ -1,0 +1,132 @@
+//! The exact Euclidean distance transform of a binary grid.
+
+use rayon::prelude::*;
+
+/// Squared Euclidean distance, in cells, from every cell of a `w` x `h` row-major grid to
+/// the nearest cell that is not `free`, by Felzenszwalb and Huttenlocher's separable
+/// transform (exact, linear time). A grid with no blocked cell gives `1e20` everywhere.
+///
+/// The first pass, along columns, is on a binary image, so it is two sweeps counting the
+/// cells since the last blocked one (row by row, cache-friendly); the second, along rows,
+/// is the lower envelope of parabolas, rows in parallel.
+pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64> {
+    const FAR: u32 = u32::MAX / 4;
+    let inf = 1e20;
+    let mut run = vec![FAR; w * h];
+    for r in 0..h {
+        for c in 0..w {
+            let i = r * w + c;
+            run[i] = if !free[i] {
+                0
+            } else if r > 0 {
+                (run[i - w] + 1).min(FAR)
+            } else {
+                FAR
+            };
+        }
+    }
+    for r in (0..h.saturating_sub(1)).rev() {
+        for c in 0..w {
+            let i = r * w + c;
+            run[i] = run[i].min(run[i + w] + 1);
+        }
+    }
+    let mut g: Vec<f64> = run
+        .iter()
+        .map(|&d| {
+            if d >= FAR {
+                inf
+            } else {
+                f64::from(d) * f64::from(d)
+            }
+        })
+        .collect();
+    if w > 0 {
+        g.par_chunks_mut(w).for_each_init(
+            || (vec![0.0; w], vec![0usize; w], vec![0.0; w + 1]),
+            |(line, v, z), row| {
+                line.copy_from_slice(row);
+                dt_1d(line, row, v, z);
+            },
+        );
+    }
+    g
+}
+
+/// One dimension of the squared distance transform: lower envelope of parabolas. `v` and
+/// `z` are scratch buffers of `f.len()` and `f.len() + 1` entries.
+fn dt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    let parabola = |q: usize, p: usize| {
+        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
+    };
+    for q in 1..n {
+        let mut s = parabola(q, v[k]);
+        // z[0] is minus infinity, so this stops at k = 0 at the latest.
+        while s <= z[k] {
+            k -= 1;
+            s = parabola(q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, dq) in d.iter_mut().enumerate() {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let p = v[k];
+        *dq = (q as f64 - p as f64).powi(2) + f[p];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_transform_is_exact_on_a_line() {
+        let mut free = vec![true; 7];
+        free[0] = false;
+        let d = squared_distance_transform(&free, 7, 1);
+        assert_eq!(d, vec![0.0, 1.0, 4.0, 9.0, 16.0, 25.0, 36.0]);
+        let mut free = vec![true; 25];
+        free[12] = false;
+        let d = squared_distance_transform(&free, 5, 5);
+        assert_eq!(d[0], 8.0);
+        assert_eq!(d[13], 1.0);
+    }
+
+    #[test]
+    fn matches_brute_force_on_random_grids() {
+        // A small deterministic generator: no dependency for a test fixture.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (w, h) in [(1, 1), (7, 3), (13, 17), (31, 9)] {
+            let free: Vec<bool> = (0..w * h).map(|_| next() % 10 != 0).collect();
+            let d = squared_distance_transform(&free, w, h);
+            for i in 0..w * h {
+                let (c, r) = ((i % w) as f64, (i / w) as f64);
+                let brute = (0..w * h)
+                    .filter(|&j| !free[j])
+                    .map(|j| ((j % w) as f64 - c).powi(2) + ((j / w) as f64 - r).powi(2))
+                    .fold(1e20, f64::min);
+                assert_eq!(d[i], brute, "cell {i} of {w} x {h}");
+            }
+        }
+    }
+}

@@ -1,0 +1,458 @@
+//! Room segmentation of an occupancy grid's free space.
+//!
+//! Rooms are the basins of the clearance (the distance to the nearest blocked cell), and
+//! doors the saddles between them that are narrow both in absolute terms (a door is at most
+//! [`SegmentationConfig::door_max_width_m`] wide) and relative to the rooms on either side
+//! (a constriction). The steps:
+//!
+//! 1. Small blocked islands (chairs, bins, free-standing furniture) are taken as free, so
+//!    that clutter neither divides a room nor is left out of it.
+//! 2. The exact Euclidean clearance of every free cell.
+//! 3. A watershed from the clearance maxima downwards over 4-connected free cells: every
+//!    local maximum starts a basin, and where two basins meet first, at the highest level,
+//!    is their saddle.
+//! 4. Basins are merged, highest saddle first, unless the saddle is a door: no wider than a
+//!    door, and at most [`SegmentationConfig::constriction_ratio`] of the smaller of the two
+//!    regions' peak clearances. This is a persistence hierarchy: a corridor whose width
+//!    wavers stays one room, a room behind a doorway does not.
+//! 5. Regions smaller than a room are merged into the neighbour they share the widest
+//!    saddle with; isolated specks are no room.
+//! 6. The remaining saddles between two rooms are the doors: the segment across the passage
+//!    between the two nearest blocked cells.
+
+use crate::free_space::{FreeSpace, for_each_neighbour4};
+use hybridmap_geometry::{Point2, Segment2, squared_distance_transform};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Parameters of [`segment_rooms`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SegmentationConfig {
+    /// Blocked islands (not touching the map border) up to this area are clutter and taken
+    /// as free, m².
+    pub clutter_max_area_m2: f64,
+    /// Passages narrower than this are no doors (a robot cannot pass): they are not listed,
+    /// though they still keep apart two regions they constrict (a gap in a drawn wall),
+    /// metres.
+    pub door_min_width_m: f64,
+    /// Passages wider than this are no doors: the regions they join are one room, metres.
+    pub door_max_width_m: f64,
+    /// A saddle is a door only where its clearance is at most this fraction of the peak
+    /// clearance of both regions it joins.
+    pub constriction_ratio: f64,
+    /// Regions smaller than this are merged into a neighbour, m².
+    pub min_room_area_m2: f64,
+    /// Free components smaller than this, with no neighbour, are not rooms, m².
+    pub min_free_area_m2: f64,
+}
+
+impl Default for SegmentationConfig {
+    fn default() -> Self {
+        SegmentationConfig {
+            clutter_max_area_m2: 0.5,
+            door_min_width_m: 0.5,
+            door_max_width_m: 2.0,
+            constriction_ratio: 0.7,
+            min_room_area_m2: 1.0,
+            min_free_area_m2: 0.25,
+        }
+    }
+}
+
+/// One room of a segmentation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RoomRegion {
+    /// Label of the room's cells, from 1.
+    pub id: u32,
+    /// Number of cells.
+    pub cells: usize,
+    /// Largest clearance inside the room, metres.
+    pub peak_clearance_m: f64,
+}
+
+/// A door: the narrowest passage between two rooms.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DoorPassage {
+    /// The two rooms, lower id first.
+    pub rooms: [u32; 2],
+    /// The saddle cell (the passage's centre).
+    pub cell: usize,
+    /// Across the passage, between the centres of the two nearest blocked cells, in world
+    /// coordinates.
+    pub segment: Segment2,
+    /// Free width of the passage, metres.
+    pub width_m: f64,
+}
+
+/// The rooms and doors of a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoomSegmentation {
+    /// Columns of the grid.
+    pub width: usize,
+    /// Rows of the grid.
+    pub height: usize,
+    /// A room id per cell (row-major, row 0 at the bottom), 0 where there is no room.
+    pub labels: Vec<u32>,
+    /// The rooms, by id (`rooms[k].id == k + 1`).
+    pub rooms: Vec<RoomRegion>,
+    /// The doors.
+    pub doors: Vec<DoorPassage>,
+    /// Cells of blocked clutter taken as free.
+    pub clutter_cells: usize,
+}
+
+/// A watershed basin meeting another one.
+#[derive(Debug, Clone, Copy)]
+struct Saddle {
+    a: u32,
+    b: u32,
+    /// Squared clearance at the saddle, cells².
+    level: u32,
+    cell: usize,
+}
+
+/// Cuts the free space into rooms and finds the doors between them (see the module docs).
+pub fn segment_rooms(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmentation {
+    let (w, h) = (input.width, input.height);
+    let Some((c0, r0, cw, ch)) = input.free_bounds(1) else {
+        return RoomSegmentation {
+            width: w,
+            height: h,
+            labels: vec![0; w * h],
+            rooms: Vec::new(),
+            doors: Vec::new(),
+            clutter_cells: 0,
+        };
+    };
+    // Work on the block around the free space only: maps have wide margins outside.
+    let block = input.crop(c0, r0, cw, ch);
+    let inner = segment_block(&block, config);
+    let to_full = |i: usize| (i / cw + r0) * w + i % cw + c0;
+    let mut labels = vec![0u32; w * h];
+    for (i, &l) in inner.labels.iter().enumerate() {
+        labels[to_full(i)] = l;
+    }
+    let doors = inner
+        .doors
+        .into_iter()
+        .map(|d| DoorPassage {
+            cell: to_full(d.cell),
+            ..d
+        })
+        .collect();
+    RoomSegmentation {
+        width: w,
+        height: h,
+        labels,
+        rooms: inner.rooms,
+        doors,
+        clutter_cells: inner.clutter_cells,
+    }
+}
+
+/// [`segment_rooms`] on a block of cells holding all the free space.
+fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmentation {
+    let (space, clutter_cells) = input.without_clutter(config.clutter_max_area_m2);
+    let (w, h) = (space.width, space.height);
+    let n = w * h;
+    let res = space.resolution_m;
+    let cap = (w * w + h * h) as f64;
+    let level: Vec<u32> = squared_distance_transform(&space.free, w, h)
+        .into_iter()
+        .map(|d2| d2.min(cap) as u32)
+        .collect();
+
+    let (basin_of, peaks, saddles) = watershed(&space.free, &level, w, h);
+
+    // Persistence merge, widest saddle first.
+    let clearance_m = |lvl: u32| f64::from(lvl).sqrt() * res;
+    // The free width of a passage whose centre has clearance `c` cells: 2c - 1 cells.
+    let passage_width_m = |lvl: u32| (2.0 * f64::from(lvl).sqrt() - 1.0).max(0.0) * res;
+    let mut sets = DisjointSets::new(peaks.iter().map(|&p| clearance_m(p)).collect());
+    for s in &saddles {
+        let (ra, rb) = (sets.find(s.a), sets.find(s.b));
+        if ra == rb {
+            continue;
+        }
+        let width = passage_width_m(s.level);
+        let smaller_peak = sets.peak_m[ra as usize].min(sets.peak_m[rb as usize]);
+        let constriction = clearance_m(s.level) <= config.constriction_ratio * smaller_peak;
+        if !(width <= config.door_max_width_m && constriction) {
+            sets.union(ra, rb);
+        }
+    }
+
+    // Regions too small for a room join the neighbour with the widest saddle.
+    let mut area = vec![0usize; peaks.len()];
+    for &b in basin_of.iter().filter(|&&b| b != NONE) {
+        area[sets.find(b) as usize] += 1;
+    }
+    let min_room_cells = config.min_room_area_m2 / (res * res);
+    for s in &saddles {
+        let (ra, rb) = (sets.find(s.a), sets.find(s.b));
+        if ra == rb {
+            continue;
+        }
+        if (area[ra as usize] as f64) < min_room_cells
+            || (area[rb as usize] as f64) < min_room_cells
+        {
+            let total = area[ra as usize] + area[rb as usize];
+            let root = sets.union(ra, rb);
+            area[root as usize] = total;
+        }
+    }
+
+    // Final labels, numbered in scan order.
+    let min_free_cells = config.min_free_area_m2 / (res * res);
+    let mut id_of_root: HashMap<u32, u32> = HashMap::new();
+    let mut rooms: Vec<RoomRegion> = Vec::new();
+    let mut labels = vec![0u32; n];
+    for i in 0..n {
+        let b = basin_of[i];
+        if b == NONE {
+            continue;
+        }
+        let root = sets.find(b);
+        if (area[root as usize] as f64) < min_free_cells {
+            continue;
+        }
+        let id = *id_of_root.entry(root).or_insert_with(|| {
+            rooms.push(RoomRegion {
+                id: rooms.len() as u32 + 1,
+                cells: area[root as usize],
+                peak_clearance_m: sets.peak_m[root as usize],
+            });
+            rooms.len() as u32
+        });
+        labels[i] = id;
+    }
+
+    let doors = find_doors(&space, &level, &saddles, &mut sets, &id_of_root, config);
+    RoomSegmentation {
+        width: w,
+        height: h,
+        labels,
+        rooms,
+        doors,
+        clutter_cells,
+    }
+}
+
+const NONE: u32 = u32::MAX;
+
+/// The watershed of the squared clearance `level` over 4-connected free cells, from the
+/// maxima down: the basin of every free cell, each basin's peak level, and the saddles
+/// between basins, highest first.
+fn watershed(
+    free: &[bool],
+    level: &[u32],
+    w: usize,
+    h: usize,
+) -> (Vec<u32>, Vec<u32>, Vec<Saddle>) {
+    let n = w * h;
+    // Counting sort of the free cells by level, highest first; ties in scan order.
+    let max_level = (0..n)
+        .filter(|&i| free[i])
+        .map(|i| level[i])
+        .max()
+        .unwrap_or(0) as usize;
+    let mut start = vec![0usize; max_level + 2];
+    for i in (0..n).filter(|&i| free[i]) {
+        start[max_level - level[i] as usize + 1] += 1;
+    }
+    for k in 1..start.len() {
+        start[k] += start[k - 1];
+    }
+    let mut order = vec![0usize; start[max_level + 1]];
+    for i in (0..n).filter(|&i| free[i]) {
+        let slot = &mut start[max_level - level[i] as usize];
+        order[*slot] = i;
+        *slot += 1;
+    }
+
+    let mut basin_of = vec![NONE; n];
+    let mut peaks: Vec<u32> = Vec::new();
+    let mut first_meeting: HashMap<u64, Saddle, BuildHasherDefault<PairHasher>> =
+        HashMap::default();
+    for &i in &order {
+        let (c, r) = (i % w, i / w);
+        // The neighbour basin reached by steepest ascent, and every other one touched.
+        let mut best: Option<(u32, u32)> = None;
+        let mut touched = [NONE; 4];
+        let mut touched_count = 0;
+        for_each_neighbour4(c, r, w, h, |j| {
+            let b = basin_of[j];
+            if b == NONE {
+                return;
+            }
+            if best.is_none_or(|(lvl, _)| level[j] > lvl) {
+                best = Some((level[j], b));
+            }
+            if !touched[..touched_count].contains(&b) {
+                touched[touched_count] = b;
+                touched_count += 1;
+            }
+        });
+        match best {
+            None => {
+                basin_of[i] = peaks.len() as u32;
+                peaks.push(level[i]);
+            }
+            Some((_, b)) => {
+                basin_of[i] = b;
+                for &other in &touched[..touched_count] {
+                    if other != b {
+                        let (lo, hi) = (b.min(other), b.max(other));
+                        let key = u64::from(lo) << 32 | u64::from(hi);
+                        first_meeting.entry(key).or_insert(Saddle {
+                            a: lo,
+                            b: hi,
+                            level: level[i],
+                            cell: i,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    let mut saddles: Vec<Saddle> = first_meeting.into_values().collect();
+    saddles.sort_by(|x, y| y.level.cmp(&x.level).then(x.cell.cmp(&y.cell)));
+    (basin_of, peaks, saddles)
+}
+
+/// The doors: saddles between two different rooms that are passable and narrow enough,
+/// one per passage (saddles of one pair of rooms closer than a door width apart are one
+/// passage; the widest stands for it).
+fn find_doors(
+    space: &FreeSpace,
+    level: &[u32],
+    saddles: &[Saddle],
+    sets: &mut DisjointSets,
+    id_of_root: &HashMap<u32, u32>,
+    config: &SegmentationConfig,
+) -> Vec<DoorPassage> {
+    let res = space.resolution_m;
+    let mut doors: Vec<DoorPassage> = Vec::new();
+    for s in saddles {
+        let (Some(&ia), Some(&ib)) = (
+            id_of_root.get(&sets.find(s.a)),
+            id_of_root.get(&sets.find(s.b)),
+        ) else {
+            continue;
+        };
+        if ia == ib {
+            continue;
+        }
+        let Some((segment, width_m)) = passage_across(space, level, s.cell) else {
+            continue;
+        };
+        if width_m < config.door_min_width_m || width_m > config.door_max_width_m + 2.0 * res {
+            continue;
+        }
+        let rooms = [ia.min(ib), ia.max(ib)];
+        let centre = space.cell_center(s.cell);
+        let separate = config.door_max_width_m.max(width_m);
+        let duplicate = doors
+            .iter()
+            .any(|d| d.rooms == rooms && (space.cell_center(d.cell) - centre).norm() < separate);
+        if !duplicate {
+            doors.push(DoorPassage {
+                rooms,
+                cell: s.cell,
+                segment,
+                width_m,
+            });
+        }
+    }
+    doors
+}
+
+/// The segment across the passage through free cell `cell`: from the nearest blocked cell
+/// to the nearest blocked cell on the opposite side, with the passage's free width.
+fn passage_across(space: &FreeSpace, level: &[u32], cell: usize) -> Option<(Segment2, f64)> {
+    let (w, h) = (space.width as i64, space.height as i64);
+    let (c, r) = ((cell % space.width) as i64, (cell / space.width) as i64);
+    let radius = (f64::from(level[cell]).sqrt().ceil() as i64 + 2).min(w.max(h));
+    let blocked_within = |reach: i64| {
+        let mut found = Vec::new();
+        for rr in (r - reach).max(0)..=(r + reach).min(h - 1) {
+            for cc in (c - reach).max(0)..=(c + reach).min(w - 1) {
+                if !space.free[(rr * w + cc) as usize] {
+                    found.push((cc - c, rr - r));
+                }
+            }
+        }
+        found
+    };
+    let near = blocked_within(radius);
+    let &(ax, ay) = near
+        .iter()
+        .min_by_key(|&&(dx, dy)| (dx * dx + dy * dy, dy, dx))?;
+    let far = blocked_within(2 * radius + 1);
+    let &(bx, by) = far
+        .iter()
+        .filter(|&&(dx, dy)| dx * ax + dy * ay < 0)
+        .min_by_key(|&&(dx, dy)| (dx * dx + dy * dy, dy, dx))?;
+    let to_world = |dx: i64, dy: i64| -> Point2 {
+        space.grid_point_to_world((c + dx) as f64 + 0.5, (r + dy) as f64 + 0.5)
+    };
+    let segment = Segment2::new(to_world(ax, ay), to_world(bx, by));
+    let width_m = (segment.length() - space.resolution_m).max(0.0);
+    Some((segment, width_m))
+}
+
+/// A multiplicative hash of the `u64` key of a basin pair: the watershed looks pairs up
+/// once per boundary cell, where SipHash costs more than the rest of the flood.
+#[derive(Default)]
+struct PairHasher(u64);
+
+impl Hasher for PairHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0 ^ v)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .rotate_left(29);
+    }
+}
+
+/// Union-find over basins, keeping each set's peak clearance.
+struct DisjointSets {
+    parent: Vec<u32>,
+    peak_m: Vec<f64>,
+}
+
+impl DisjointSets {
+    fn new(peak_m: Vec<f64>) -> Self {
+        DisjointSets {
+            parent: (0..peak_m.len() as u32).collect(),
+            peak_m,
+        }
+    }
+
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let grand = self.parent[self.parent[x as usize] as usize];
+            self.parent[x as usize] = grand;
+            x = grand;
+        }
+        x
+    }
+
+    /// Joins the sets of roots `a` and `b`; the lower index becomes the root (so the result
+    /// does not depend on the order of the arguments). Returns the root.
+    fn union(&mut self, a: u32, b: u32) -> u32 {
+        let (root, child) = (a.min(b), a.max(b));
+        self.parent[child as usize] = root;
+        self.peak_m[root as usize] = self.peak_m[root as usize].max(self.peak_m[child as usize]);
+        root
+    }
+}

@@ -1,0 +1,410 @@
+//! The paper's room model: a rectangle where the room is rectangular, its outline polygon
+//! otherwise.
+
+use crate::free_space::FreeSpace;
+use hybridmap_geometry::{Point2, Polygon2, Vector2, convex_hull};
+use serde::{Deserialize, Serialize};
+
+/// An oriented rectangle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RoomRectangle {
+    /// Centre, metres.
+    pub center: Point2,
+    /// Direction of the `width` side, radians in `(-pi/2, pi/2]`.
+    pub yaw: f64,
+    /// Extent along `yaw`, metres.
+    pub width: f64,
+    /// Extent across `yaw`, metres.
+    pub depth: f64,
+}
+
+impl RoomRectangle {
+    /// The four corners, counter-clockwise.
+    pub fn polygon(&self) -> Polygon2 {
+        let u = Vector2::new(self.yaw.cos(), self.yaw.sin()) * (self.width / 2.0);
+        let v = Vector2::new(-self.yaw.sin(), self.yaw.cos()) * (self.depth / 2.0);
+        let c = self.center;
+        Polygon2::new(vec![c - u - v, c + u - v, c + u + v, c - u + v])
+    }
+
+    /// Area, m².
+    pub fn area(&self) -> f64 {
+        self.width * self.depth
+    }
+}
+
+/// The rectangle of least area enclosing `points` (rotating calipers on their convex hull);
+/// `None` for fewer than three points not all on a line.
+pub fn min_area_rectangle(points: &[Point2]) -> Option<RoomRectangle> {
+    let hull = convex_hull(points);
+    if hull.len() < 3 {
+        return None;
+    }
+    let mut best: Option<(f64, RoomRectangle)> = None;
+    for k in 0..hull.len() {
+        let edge = hull[(k + 1) % hull.len()] - hull[k];
+        if edge.norm() == 0.0 {
+            continue;
+        }
+        let u = edge.normalize();
+        let v = Vector2::new(-u.y, u.x);
+        let (mut u0, mut u1, mut v0, mut v1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in &hull {
+            let (a, b) = (p.coords.dot(&u), p.coords.dot(&v));
+            u0 = u0.min(a);
+            u1 = u1.max(a);
+            v0 = v0.min(b);
+            v1 = v1.max(b);
+        }
+        let area = (u1 - u0) * (v1 - v0);
+        if best.as_ref().is_none_or(|(a, _)| area < *a - 1e-12) {
+            let center = Point2::from(u * ((u0 + u1) / 2.0) + v * ((v0 + v1) / 2.0));
+            let mut yaw = u.y.atan2(u.x);
+            if yaw <= -std::f64::consts::FRAC_PI_2 {
+                yaw += std::f64::consts::PI;
+            } else if yaw > std::f64::consts::FRAC_PI_2 {
+                yaw -= std::f64::consts::PI;
+            }
+            let rect = RoomRectangle {
+                center,
+                yaw,
+                width: u1 - u0,
+                depth: v1 - v0,
+            };
+            best = Some((area, rect));
+        }
+    }
+    best.map(|(_, r)| r)
+}
+
+/// Parameters of [`room_shapes`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ShapeConfig {
+    /// A room is rectangular when its outline covers at least this fraction of its
+    /// rectangle.
+    pub min_rectangularity: f64,
+    /// Douglas-Peucker tolerance of the outline polygon, in cells.
+    pub outline_tolerance_cells: f64,
+}
+
+impl Default for ShapeConfig {
+    fn default() -> Self {
+        ShapeConfig {
+            min_rectangularity: 0.85,
+            outline_tolerance_cells: 1.5,
+        }
+    }
+}
+
+/// The shape of one room.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoomShape {
+    /// Room id (its label).
+    pub id: u32,
+    /// The outer outline of the room's cells (holes filled), simplified, counter-clockwise,
+    /// world coordinates.
+    pub outline: Polygon2,
+    /// The least-area rectangle around the room's cells.
+    pub rectangle: RoomRectangle,
+    /// Outline area over rectangle area.
+    pub rectangularity: f64,
+    /// Whether the rectangle stands for the room (`rectangularity` high enough).
+    pub is_rectangular: bool,
+    /// Area of the room's cells, m².
+    pub area_m2: f64,
+    /// Centroid of the room's cells, world coordinates.
+    pub centroid: Point2,
+}
+
+/// The shape of every room of a label image (`labels`: a room id per cell of `space`, 0 =
+/// none), by id.
+pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> Vec<RoomShape> {
+    let w = space.width;
+    let res = space.resolution_m;
+    let max_id = labels.iter().copied().max().unwrap_or(0) as usize;
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); max_id + 1];
+    for (i, &l) in labels.iter().enumerate() {
+        if l != 0 {
+            members[l as usize].push(i);
+        }
+    }
+    let mut shapes = Vec::new();
+    for (id, cells) in members.iter().enumerate().skip(1) {
+        let Some(&first) = cells.first() else {
+            continue;
+        };
+        // Cells come in scan order: rows ascending, columns ascending within a row.
+        let (mut sc, mut sr) = (0.0, 0.0);
+        let mut corners = Vec::new();
+        let (mut c_lo, mut c_hi) = (usize::MAX, 0);
+        let mut row_start = 0;
+        for (k, &i) in cells.iter().enumerate() {
+            let (c, r) = (i % w, i / w);
+            sc += c as f64 + 0.5;
+            sr += r as f64 + 0.5;
+            c_lo = c_lo.min(c);
+            c_hi = c_hi.max(c);
+            let row_ends = cells.get(k + 1).is_none_or(|&j| j / w != r);
+            if row_ends {
+                let (c0, c1) = (cells[row_start] % w, c);
+                for (x, dy) in [(c0, 0), (c0, 1), (c1 + 1, 0), (c1 + 1, 1)] {
+                    corners.push(space.grid_point_to_world(x as f64, (r + dy) as f64));
+                }
+                row_start = k + 1;
+            }
+        }
+        let k = cells.len() as f64;
+        let centroid = space.grid_point_to_world(sc / k, sr / k);
+        let Some(rectangle) = min_area_rectangle(&corners) else {
+            continue;
+        };
+        let (r_lo, r_hi) = (first / w, cells[cells.len() - 1] / w);
+        let outline_cells = outer_outline(cells, w, (c_lo, r_lo), (c_hi, r_hi));
+        let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
+        let outline = Polygon2::new(
+            simplified
+                .iter()
+                .map(|&(x, y)| space.grid_point_to_world(x, y))
+                .collect(),
+        );
+        let rectangularity = if rectangle.area() > 0.0 {
+            (outline.area() / rectangle.area()).min(1.0)
+        } else {
+            0.0
+        };
+        shapes.push(RoomShape {
+            id: id as u32,
+            outline,
+            rectangle,
+            rectangularity,
+            is_rectangular: rectangularity >= config.min_rectangularity,
+            area_m2: k * res * res,
+            centroid,
+        });
+    }
+    shapes
+}
+
+/// The outer boundary of a 4-connected set of cells (row-major indices in scan order, in a
+/// grid `width` wide, within the cell bounds `lo..=hi`) as a closed, counter-clockwise loop
+/// of lattice corners `(col, row)`: cell edges with the set on their left, chained from the
+/// bottom edge of the first cell, which lies on the outer boundary.
+fn outer_outline(
+    cells: &[usize],
+    width: usize,
+    lo: (usize, usize),
+    hi: (usize, usize),
+) -> Vec<(f64, f64)> {
+    // Local mask with a one-cell margin.
+    let bw = hi.0 - lo.0 + 3;
+    let bh = hi.1 - lo.1 + 3;
+    let mut mask = vec![false; bw * bh];
+    for &i in cells {
+        let (c, r) = (i % width - lo.0 + 1, i / width - lo.1 + 1);
+        mask[r * bw + c] = true;
+    }
+    let has = |c: usize, r: usize| mask[r * bw + c];
+    // Corners form a (bw + 1) x (bh + 1) lattice; each has at most two outgoing edges.
+    let cw = bw + 1;
+    let mut next: Vec<[u32; 2]> = vec![[u32::MAX; 2]; cw * (bh + 1)];
+    let mut add = |from: (usize, usize), to: (usize, usize)| {
+        let slot = &mut next[from.1 * cw + from.0];
+        let to = (to.1 * cw + to.0) as u32;
+        if slot[0] == u32::MAX {
+            slot[0] = to;
+        } else {
+            slot[1] = to;
+        }
+    };
+    for r in 1..bh - 1 {
+        for c in 1..bw - 1 {
+            if !has(c, r) {
+                continue;
+            }
+            if !has(c, r - 1) {
+                add((c, r), (c + 1, r));
+            }
+            if !has(c + 1, r) {
+                add((c + 1, r), (c + 1, r + 1));
+            }
+            if !has(c, r + 1) {
+                add((c + 1, r + 1), (c, r + 1));
+            }
+            if !has(c - 1, r) {
+                add((c, r + 1), (c, r));
+            }
+        }
+    }
+    let Some(&first) = cells.first() else {
+        return Vec::new();
+    };
+    let start = ((first % width - lo.0 + 1), (first / width - lo.1 + 1));
+    let start_idx = start.1 * cw + start.0;
+    let mut pts = Vec::new();
+    let mut at = start_idx;
+    let mut came = (1i64, 0i64);
+    for _ in 0..next.len() {
+        let outs = next[at];
+        let pick = if outs[1] == u32::MAX {
+            0
+        } else {
+            // Where the set touches itself at a corner, turn right (keep the loop simple).
+            let turn = |to: u32| {
+                let d = (
+                    (to as usize % cw) as i64 - (at % cw) as i64,
+                    (to as usize / cw) as i64 - (at / cw) as i64,
+                );
+                came.0 * d.1 - came.1 * d.0
+            };
+            if turn(outs[1]) < turn(outs[0]) { 1 } else { 0 }
+        };
+        let to = outs[pick];
+        if to == u32::MAX {
+            break;
+        }
+        // Use each edge once.
+        next[at][pick] = next[at][1 - pick];
+        next[at][1 - pick] = u32::MAX;
+        pts.push(((at % cw) as f64, (at / cw) as f64));
+        let to = to as usize;
+        came = (
+            (to % cw) as i64 - (at % cw) as i64,
+            (to / cw) as i64 - (at / cw) as i64,
+        );
+        at = to;
+        if at == start_idx {
+            break;
+        }
+    }
+    let (ox, oy) = (lo.0 as f64 - 1.0, lo.1 as f64 - 1.0);
+    pts.into_iter().map(|(x, y)| (x + ox, y + oy)).collect()
+}
+
+/// Douglas-Peucker simplification of a closed loop, split at its two farthest-apart
+/// vertices.
+fn simplify_closed(pts: &[(f64, f64)], tolerance: f64) -> Vec<(f64, f64)> {
+    if pts.len() <= 4 {
+        return pts.to_vec();
+    }
+    let far = (1..pts.len())
+        .max_by(|&a, &b| {
+            let da = (pts[a].0 - pts[0].0).hypot(pts[a].1 - pts[0].1);
+            let db = (pts[b].0 - pts[0].0).hypot(pts[b].1 - pts[0].1);
+            da.total_cmp(&db)
+        })
+        .unwrap_or(1);
+    let mut first: Vec<(f64, f64)> = pts[..=far].to_vec();
+    let mut second: Vec<(f64, f64)> = pts[far..].to_vec();
+    second.push(pts[0]);
+    first = douglas_peucker(&first, tolerance);
+    second = douglas_peucker(&second, tolerance);
+    first.pop();
+    second.pop();
+    first.extend(second);
+    first
+}
+
+fn douglas_peucker(pts: &[(f64, f64)], tolerance: f64) -> Vec<(f64, f64)> {
+    let mut keep = vec![false; pts.len()];
+    keep[0] = true;
+    keep[pts.len() - 1] = true;
+    let mut stack = vec![(0usize, pts.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let (p, q) = (pts[a], pts[b]);
+        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+        let len = dx.hypot(dy);
+        let mut worst = (0.0, a);
+        for (k, s) in pts.iter().enumerate().take(b).skip(a + 1) {
+            let d = if len == 0.0 {
+                (s.0 - p.0).hypot(s.1 - p.1)
+            } else {
+                ((s.0 - p.0) * dy - (s.1 - p.1) * dx).abs() / len
+            };
+            if d > worst.0 {
+                worst = (d, k);
+            }
+        }
+        if worst.0 > tolerance {
+            keep[worst.1] = true;
+            stack.push((a, worst.1));
+            stack.push((worst.1, b));
+        }
+    }
+    pts.iter()
+        .zip(keep)
+        .filter_map(|(&p, k)| k.then_some(p))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hybridmap_geometry::Pose2;
+
+    #[test]
+    fn min_area_rectangle_of_a_rotated_rectangle_is_itself() {
+        let truth = RoomRectangle {
+            center: Point2::new(2.0, -1.0),
+            yaw: 0.3,
+            width: 4.0,
+            depth: 2.5,
+        };
+        let mut pts = truth.polygon().vertices;
+        pts.push(Point2::new(2.1, -0.9)); // an inner point changes nothing
+        let r = min_area_rectangle(&pts).expect("a rectangle");
+        assert!((r.center - truth.center).norm() < 1e-9);
+        let (w, d, yaw) = if (r.width - 4.0).abs() < 1e-6 {
+            (r.width, r.depth, r.yaw)
+        } else {
+            (r.depth, r.width, r.yaw - std::f64::consts::FRAC_PI_2)
+        };
+        assert!((w - 4.0).abs() < 1e-9 && (d - 2.5).abs() < 1e-9);
+        // The yaw of a rectangle's side is defined modulo pi.
+        assert!(
+            hybridmap_geometry::angle_diff(2.0 * yaw, 0.6).abs() < 1e-9,
+            "{yaw}"
+        );
+    }
+
+    #[test]
+    fn an_l_shaped_room_is_a_polygon_and_a_box_a_rectangle() {
+        // 10 x 10 grid of 0.1 m cells: room 1 a 4 x 3 box, room 2 an L.
+        let (w, h) = (10, 10);
+        let mut labels = vec![0u32; w * h];
+        for r in 0..3 {
+            for c in 0..4 {
+                labels[r * w + c] = 1;
+            }
+        }
+        for r in 4..10 {
+            for c in 0..10 {
+                if r < 6 || c < 3 {
+                    labels[r * w + c] = 2;
+                }
+            }
+        }
+        let space = FreeSpace {
+            width: w,
+            height: h,
+            resolution_m: 0.1,
+            origin: Pose2::IDENTITY,
+            free: labels.iter().map(|&l| l != 0).collect(),
+        };
+        let shapes = room_shapes(&space, &labels, &ShapeConfig::default());
+        assert_eq!(shapes.len(), 2);
+        let (a, b) = (&shapes[0], &shapes[1]);
+        assert!(a.is_rectangular && (a.rectangularity - 1.0).abs() < 1e-9);
+        assert!((a.area_m2 - 0.12).abs() < 1e-9 && (a.outline.area() - 0.12).abs() < 1e-9);
+        assert_eq!(a.outline.vertices.len(), 4);
+        assert!((a.centroid - Point2::new(0.2, 0.15)).norm() < 1e-9);
+        // The L: 20 + 12 = 32 cells in a 10 x 6 box.
+        assert!(!b.is_rectangular);
+        assert!((b.outline.area() - 0.32).abs() < 1e-9);
+        assert_eq!(b.outline.vertices.len(), 6);
+        assert!((b.rectangle.area() - 0.6).abs() < 1e-9);
+    }
+}

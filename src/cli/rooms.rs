@@ -1,0 +1,68 @@
+//! `hybridmap rooms`: room segmentation of an occupancy map into the topological graph.
+
+use anyhow::{Context, Result};
+use hybridmap::topology_out::{
+    free_space_of, read_input_map, topology_json, topology_svg, write_rooms_png, write_text,
+};
+use hybridmap_topology::graph::{TopologyConfig, topological_map};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Options of `hybridmap rooms`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The map: a map_server YAML (with its PGM/PNG), or a floor-plan image (0 = occupied,
+    /// at least 250 = free, anything else unknown).
+    #[arg(value_name = "MAP")]
+    pub map: PathBuf,
+    /// Output folder: rooms.png (16-bit room ids), topology.json, topology.svg.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Cell size of an image map, metres; a YAML's own resolution unless given [default: 0.05].
+    #[arg(long, value_name = "M")]
+    pub resolution: Option<f64>,
+    /// Segmentation settings (TOML with the fields of `hybridmap_topology::graph::TopologyConfig`).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+}
+
+/// Runs `hybridmap rooms`.
+pub fn run(args: &Args) -> Result<()> {
+    let cfg: TopologyConfig = super::read_config(args.config.as_deref())?;
+    let started = Instant::now();
+    let map = read_input_map(&args.map, args.resolution)?;
+    let read_s = started.elapsed().as_secs_f64();
+    let space = free_space_of(&map);
+    if space.free_count() == 0 {
+        anyhow::bail!(
+            "{}: the map has no free cell (free: occupancy below 20 %, or image pixels of at least 250)",
+            args.map.display()
+        );
+    }
+    let (topo, segmentation) = topological_map(&space, &cfg);
+    let seconds = started.elapsed().as_secs_f64();
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    write_rooms_png(&args.out.join("rooms.png"), &segmentation)?;
+    let json = topology_json(&map, &topo, None);
+    write_text(
+        &args.out.join("topology.json"),
+        &(serde_json::to_string_pretty(&json)? + "\n"),
+    )?;
+    write_text(&args.out.join("topology.svg"), &topology_svg(&map, &topo)?)?;
+    println!(
+        "map          {} x {} cells of {} m",
+        map.width, map.height, map.resolution_m
+    );
+    println!("rooms        {}", topo.rooms.len());
+    println!("doors        {}", topo.doors.len());
+    println!(
+        "time         {:.1} ms: read {:.1} ms, segment {:.1} ms",
+        seconds * 1e3,
+        read_s * 1e3,
+        (seconds - read_s) * 1e3
+    );
+    println!("wrote        {}", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,285 @@
+//! The topological map's files: the input map, `rooms.png`, `topology.json` and
+//! `topology.svg`.
+
+use anyhow::Result;
+use base64::Engine;
+use hybridmap_formats::FormatError;
+use hybridmap_formats::label_image::write_label_png;
+use hybridmap_formats::map_server::{OccupancyMap, png_bytes, read_grayscale, read_map};
+use hybridmap_formats::write_atomically;
+use hybridmap_geometry::Point2;
+use hybridmap_topology::free_space::FreeSpace;
+use hybridmap_topology::graph::TopologicalMap;
+use hybridmap_topology::room_segmentation::RoomSegmentation;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+/// Reads the map to segment: a map_server YAML (with its image), or an image (PNG, PGM)
+/// taken as a floor plan at `resolution_m` (0 = occupied, at least 250 = free, otherwise
+/// unknown).
+pub fn read_input_map(path: &Path, resolution_m: Option<f64>) -> Result<OccupancyMap> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if ext == "yaml" || ext == "yml" {
+        let mut map = read_map(path)?;
+        if let Some(r) = resolution_m {
+            map.resolution_m = r;
+        }
+        return Ok(map);
+    }
+    let resolution_m = resolution_m.unwrap_or(0.05);
+    if !(resolution_m.is_finite() && resolution_m > 0.0) {
+        anyhow::bail!(
+            "{}: resolution {resolution_m} is not a positive length",
+            path.display()
+        );
+    }
+    let (w, h, pixels) = read_grayscale(path)?;
+    Ok(OccupancyMap::from_floor_plan(w, h, &pixels, resolution_m))
+}
+
+/// The free space of a map.
+pub fn free_space_of(map: &OccupancyMap) -> FreeSpace {
+    FreeSpace::from_occupancy(
+        map.width,
+        map.height,
+        map.resolution_m,
+        map.origin,
+        &map.cells,
+    )
+}
+
+/// Writes the room labels as a 16-bit PNG the size of the map, top row first.
+pub fn write_rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<(), FormatError> {
+    let (w, h) = (segmentation.width, segmentation.height);
+    let mut top_first = vec![0u32; w * h];
+    for row in 0..h {
+        let image_row = h - 1 - row;
+        top_first[image_row * w..(image_row + 1) * w]
+            .copy_from_slice(&segmentation.labels[row * w..(row + 1) * w]);
+    }
+    write_label_png(path, w, h, &top_first)
+}
+
+#[derive(Serialize)]
+struct MapJson {
+    resolution: f64,
+    origin: [f64; 3],
+    width: usize,
+    height: usize,
+}
+
+#[derive(Serialize)]
+struct RectangleJson {
+    center: [f64; 2],
+    yaw: f64,
+    width: f64,
+    depth: f64,
+}
+
+#[derive(Serialize)]
+struct RoomJson {
+    id: u32,
+    polygon: Vec<[f64; 2]>,
+    rectangle: RectangleJson,
+    rectangular: bool,
+    area_m2: f64,
+    centroid: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct DoorJson {
+    id: usize,
+    rooms: [u32; 2],
+    segment: [[f64; 2]; 2],
+    width_m: f64,
+}
+
+#[derive(Serialize)]
+struct TopologyJson<'a> {
+    map: MapJson,
+    rooms: Vec<RoomJson>,
+    doors: Vec<DoorJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    extra: Option<&'a serde_json::Value>,
+}
+
+fn xy(p: Point2) -> [f64; 2] {
+    [round_mm(p.x), round_mm(p.y)]
+}
+
+fn round_mm(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+/// The topology as JSON, in map (world) coordinates; `extra` fields, if any, are added
+/// under `"extra"`.
+pub fn topology_json(
+    map: &OccupancyMap,
+    topo: &TopologicalMap,
+    extra: Option<&serde_json::Value>,
+) -> serde_json::Value {
+    let json = TopologyJson {
+        map: MapJson {
+            resolution: map.resolution_m,
+            origin: [map.origin.x, map.origin.y, map.origin.theta],
+            width: map.width,
+            height: map.height,
+        },
+        rooms: topo
+            .rooms
+            .iter()
+            .map(|r| RoomJson {
+                id: r.id,
+                polygon: r.polygon.vertices.iter().map(|&p| xy(p)).collect(),
+                rectangle: RectangleJson {
+                    center: xy(r.rectangle.center),
+                    yaw: r.rectangle.yaw,
+                    width: round_mm(r.rectangle.width),
+                    depth: round_mm(r.rectangle.depth),
+                },
+                rectangular: r.is_rectangular,
+                area_m2: (r.area_m2 * 1000.0).round() / 1000.0,
+                centroid: xy(r.centroid),
+            })
+            .collect(),
+        doors: topo
+            .doors
+            .iter()
+            .map(|d| DoorJson {
+                id: d.id,
+                rooms: d.rooms,
+                segment: [xy(d.segment.a), xy(d.segment.b)],
+                width_m: round_mm(d.width_m),
+            })
+            .collect(),
+        extra,
+    };
+    serde_json::to_value(json).unwrap_or(serde_json::Value::Null)
+}
+
+/// A colour for room `id`: hues spread by the golden angle.
+pub fn room_colour(id: u32) -> (u8, u8, u8) {
+    let hue = (f64::from(id) * 137.507_764) % 360.0;
+    let (s, v) = (0.55, 0.92);
+    let c = v * s;
+    let x = c * (1.0 - ((hue / 60.0) % 2.0 - 1.0).abs());
+    let (r, g, b) = match (hue / 60.0) as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    let to = |f: f64| ((f + m) * 255.0).round() as u8;
+    (to(r), to(g), to(b))
+}
+
+/// An SVG of the graph drawn over the map: the map image, the rooms' outlines tinted, the
+/// doors in red, and the graph's nodes and edges. One SVG unit is one map cell; y points
+/// down as in the image.
+pub fn topology_svg(map: &OccupancyMap, topo: &TopologicalMap) -> Result<String> {
+    let (w, h) = (map.width as f64, map.height as f64);
+    let res = map.resolution_m;
+    let map_from_world = map.origin.inverse();
+    let to_svg = |p: Point2| -> (f64, f64) {
+        let local = map_from_world.transform_point(p);
+        (local.x / res, h - local.y / res)
+    };
+    let png = png_bytes(map).map_err(|m| anyhow::anyhow!(m))?;
+    let b64 = base64::engine::general_purpose::STANDARD.encode(&png);
+    let mut s = String::new();
+    use std::fmt::Write as _;
+    let stroke = (w.max(h) / 400.0).max(1.0);
+    writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}">"#
+    )?;
+    writeln!(
+        s,
+        r#"<image width="{w}" height="{h}" href="data:image/png;base64,{b64}" style="image-rendering:pixelated"/>"#
+    )?;
+    for r in &topo.rooms {
+        let (cr, cg, cb) = room_colour(r.id);
+        let pts: Vec<String> = r
+            .polygon
+            .vertices
+            .iter()
+            .map(|&p| {
+                let (x, y) = to_svg(p);
+                format!("{x:.1},{y:.1}")
+            })
+            .collect();
+        writeln!(
+            s,
+            r#"<polygon points="{}" fill="rgb({cr},{cg},{cb})" fill-opacity="0.35" stroke="rgb({cr},{cg},{cb})" stroke-width="{stroke:.1}"/>"#,
+            pts.join(" ")
+        )?;
+        if r.is_rectangular {
+            let pts: Vec<String> = r
+                .rectangle
+                .polygon()
+                .vertices
+                .iter()
+                .map(|&p| {
+                    let (x, y) = to_svg(p);
+                    format!("{x:.1},{y:.1}")
+                })
+                .collect();
+            writeln!(
+                s,
+                r#"<polygon points="{}" fill="none" stroke="rgb(40,40,40)" stroke-dasharray="{:.1}" stroke-width="{:.1}"/>"#,
+                pts.join(" "),
+                3.0 * stroke,
+                stroke * 0.6
+            )?;
+        }
+    }
+    let centroid_of = |id: u32| {
+        topo.rooms
+            .iter()
+            .find(|r| r.id == id)
+            .map(|r| to_svg(r.centroid))
+    };
+    for d in &topo.doors {
+        let (ax, ay) = to_svg(d.segment.a);
+        let (bx, by) = to_svg(d.segment.b);
+        let (mx, my) = ((ax + bx) / 2.0, (ay + by) / 2.0);
+        for room in d.rooms {
+            if let Some((cx, cy)) = centroid_of(room) {
+                writeln!(
+                    s,
+                    r#"<line x1="{cx:.1}" y1="{cy:.1}" x2="{mx:.1}" y2="{my:.1}" stroke="rgb(30,60,160)" stroke-width="{stroke:.1}"/>"#
+                )?;
+            }
+        }
+        writeln!(
+            s,
+            r#"<line x1="{ax:.1}" y1="{ay:.1}" x2="{bx:.1}" y2="{by:.1}" stroke="rgb(220,30,30)" stroke-width="{:.1}"/>"#,
+            2.0 * stroke
+        )?;
+    }
+    for r in &topo.rooms {
+        let (cx, cy) = to_svg(r.centroid);
+        writeln!(
+            s,
+            r#"<circle cx="{cx:.1}" cy="{cy:.1}" r="{:.1}" fill="rgb(30,60,160)"/><text x="{cx:.1}" y="{:.1}" font-size="{:.1}" font-family="sans-serif" text-anchor="middle" fill="white">{}</text>"#,
+            4.0 * stroke,
+            cy + 1.5 * stroke,
+            4.0 * stroke,
+            r.id
+        )?;
+    }
+    writeln!(s, "</svg>")?;
+    Ok(s)
+}
+
+/// Writes a text file atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<(), FormatError> {
+    write_atomically(path, |w: &mut dyn Write| w.write_all(text.as_bytes()))
+}
