@@ -21,7 +21,8 @@
 //!    between the two nearest blocked cells.
 
 use crate::free_space::{FreeSpace, for_each_neighbour4};
-use hybridmap_geometry::{Point2, Segment2, squared_distance_transform};
+use crate::lines::{LineConfig, grid_segments, openings, walls};
+use hybridmap_geometry::{Point2, Pose2, Segment2, squared_distance_transform};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -46,6 +47,12 @@ pub struct SegmentationConfig {
     pub min_room_area_m2: f64,
     /// Free components smaller than this, with no neighbour, are not rooms, m².
     pub min_free_area_m2: f64,
+    /// Close the door-wide gaps between collinear walls of the grid before the watershed,
+    /// so that a doorway as wide as the room behind it (a cubicle's open front) is still a
+    /// door.
+    pub close_openings: bool,
+    /// Walls and openings of the grid, for `close_openings`.
+    pub lines: LineConfig,
 }
 
 impl Default for SegmentationConfig {
@@ -57,6 +64,8 @@ impl Default for SegmentationConfig {
             constriction_ratio: 0.7,
             min_room_area_m2: 1.0,
             min_free_area_m2: 0.25,
+            close_openings: false,
+            lines: LineConfig::default(),
         }
     }
 }
@@ -154,10 +163,20 @@ pub fn segment_rooms(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegm
 
 /// [`segment_rooms`] on a block of cells holding all the free space.
 fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmentation {
-    let (space, clutter_cells) = input.without_clutter(config.clutter_max_area_m2);
+    let (mut space, clutter_cells) = input.without_clutter(config.clutter_max_area_m2);
     let (w, h) = (space.width, space.height);
     let n = w * h;
     let res = space.resolution_m;
+    let barriers = if config.close_openings {
+        opening_barriers(&space, &config.lines)
+    } else {
+        Vec::new()
+    };
+    for b in &barriers {
+        for &i in &b.cells {
+            space.free[i] = false;
+        }
+    }
     let cap = (w * w + h * h) as f64;
     let level: Vec<u32> = squared_distance_transform(&space.free, w, h)
         .into_iter()
@@ -229,7 +248,26 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
         labels[i] = id;
     }
 
-    let doors = find_doors(&space, &level, &saddles, &mut sets, &id_of_root, config);
+    let mut doors = find_doors(&space, &level, &saddles, &mut sets, &id_of_root, config);
+    doors.extend(barrier_doors(&space, &barriers, &labels, &doors, config));
+    // Barrier cells join a neighbouring room, so that rooms meet at their doors.
+    for _ in 0..2 {
+        for b in &barriers {
+            for &i in &b.cells {
+                if labels[i] != 0 || !input.free[i] {
+                    continue;
+                }
+                let mut found = 0;
+                for_each_neighbour4(i % w, i / w, w, h, |j| {
+                    if found == 0 && labels[j] != 0 {
+                        found = labels[j];
+                    }
+                });
+                labels[i] = found;
+            }
+        }
+    }
+    space.free.clone_from(&input.free);
     RoomSegmentation {
         width: w,
         height: h,
@@ -320,6 +358,109 @@ fn watershed(
     let mut saddles: Vec<Saddle> = first_meeting.into_values().collect();
     saddles.sort_by(|x, y| y.level.cmp(&x.level).then(x.cell.cmp(&y.cell)));
     (basin_of, peaks, saddles)
+}
+
+/// A closed opening: the free cells across a door-wide gap between two collinear walls.
+struct Barrier {
+    cells: Vec<usize>,
+    /// Across the gap, world coordinates.
+    segment: Segment2,
+    width_m: f64,
+}
+
+/// The openings of the grid's walls, as cells to close: each gap between two collinear
+/// walls that is door-wide and lies across free space.
+fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
+    let (w, h) = (space.width, space.height);
+    let res = space.resolution_m;
+    let occupied: Vec<bool> = space.free.iter().map(|&f| !f).collect();
+    // Lines in the block's own metric frame (cell (0, 0) at the origin).
+    let Ok(lines) = grid_segments(&occupied, w, h, res, Pose2::IDENTITY, &config.grid) else {
+        return Vec::new();
+    };
+    let wall_segments: Vec<Segment2> = walls(&lines, config.min_wall_length_m)
+        .iter()
+        .map(|l| l.segment)
+        .collect();
+    let mut barriers = Vec::new();
+    for opening in openings(&wall_segments, &config.openings) {
+        let (a, b) = (opening.segment.a, opening.segment.b);
+        let length = (b - a).norm();
+        if length <= 0.0 {
+            continue;
+        }
+        // Sample every half cell, one cell past each end, so the line meets the walls.
+        let dir = (b - a) / length;
+        let (start, end) = (a - dir * res, b + dir * res);
+        let steps = ((end - start).norm() / (0.5 * res)).ceil() as usize;
+        let mut cells: Vec<usize> = Vec::with_capacity(steps + 1);
+        for k in 0..=steps {
+            let p = start + (end - start) * (k as f64 / steps as f64);
+            let (c, r) = ((p.x / res).floor(), (p.y / res).floor());
+            if c >= 0.0 && r >= 0.0 && (c as usize) < w && (r as usize) < h {
+                let i = r as usize * w + c as usize;
+                if cells.last() != Some(&i) && !cells.contains(&i) {
+                    cells.push(i);
+                }
+            }
+        }
+        let free_cells: Vec<usize> = cells.into_iter().filter(|&i| space.free[i]).collect();
+        // Across free space: at least the gap's length in free cells.
+        if (free_cells.len() as f64) < 0.8 * length / res {
+            continue;
+        }
+        let to_world = |p: Point2| space.grid_point_to_world(p.x / res, p.y / res);
+        barriers.push(Barrier {
+            cells: free_cells,
+            segment: Segment2::new(to_world(a), to_world(b)),
+            width_m: opening.width_m,
+        });
+    }
+    barriers
+}
+
+/// The doors at closed openings: each barrier with a different room on either side that
+/// is not already a door between them.
+fn barrier_doors(
+    space: &FreeSpace,
+    barriers: &[Barrier],
+    labels: &[u32],
+    existing: &[DoorPassage],
+    config: &SegmentationConfig,
+) -> Vec<DoorPassage> {
+    let res = space.resolution_m;
+    let mut doors: Vec<DoorPassage> = Vec::new();
+    for b in barriers {
+        let mid = b.segment.midpoint();
+        let along = b.segment.direction();
+        let normal = hybridmap_geometry::Vector2::new(-along.y, along.x);
+        let label_at = |p: Point2| space.world_to_cell(p).map_or(0, |i| labels[i]);
+        let (la, lb) = (
+            label_at(mid + normal * (2.0 * res)),
+            label_at(mid - normal * (2.0 * res)),
+        );
+        if la == 0 || lb == 0 || la == lb {
+            continue;
+        }
+        let rooms = [la.min(lb), la.max(lb)];
+        let separate = config.door_max_width_m.max(b.width_m);
+        let duplicate = existing
+            .iter()
+            .chain(doors.iter())
+            .any(|d| d.rooms == rooms && (d.segment.midpoint() - mid).norm() < separate);
+        let Some(cell) = space.world_to_cell(mid) else {
+            continue;
+        };
+        if !duplicate {
+            doors.push(DoorPassage {
+                rooms,
+                cell,
+                segment: b.segment,
+                width_m: b.width_m,
+            });
+        }
+    }
+    doors
 }
 
 /// The doors: saddles between two different rooms that are passable and narrow enough,
