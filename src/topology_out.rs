@@ -11,7 +11,7 @@ use hybridmap_geometry::Point2;
 use hybridmap_topology::free_space::FreeSpace;
 use hybridmap_topology::graph::TopologicalMap;
 use hybridmap_topology::room_segmentation::RoomSegmentation;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
 
@@ -64,38 +64,90 @@ pub fn write_rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<(
     write_label_png(path, w, h, &top_first)
 }
 
-#[derive(Serialize)]
-struct MapJson {
-    resolution: f64,
-    origin: [f64; 3],
-    width: usize,
-    height: usize,
+/// The map a `topology.json` was made on.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MapJson {
+    /// Cell size, metres.
+    pub resolution: f64,
+    /// map_server origin: x, y, yaw of the lower-left cell's corner.
+    pub origin: [f64; 3],
+    /// Cells per row.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
 }
 
-#[derive(Serialize)]
-struct RectangleJson {
-    center: [f64; 2],
-    yaw: f64,
-    width: f64,
-    depth: f64,
+/// A room's rectangle in `topology.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RectangleJson {
+    /// Centre, metres.
+    pub center: [f64; 2],
+    /// Direction of the `width` side, radians.
+    pub yaw: f64,
+    /// Side along `yaw`, metres.
+    pub width: f64,
+    /// Side across `yaw`, metres.
+    pub depth: f64,
 }
 
-#[derive(Serialize)]
-struct RoomJson {
-    id: u32,
-    polygon: Vec<[f64; 2]>,
-    rectangle: RectangleJson,
-    rectangular: bool,
-    area_m2: f64,
-    centroid: [f64; 2],
+impl RectangleJson {
+    /// The rectangle's corners, counter-clockwise.
+    pub fn polygon(&self) -> hybridmap_geometry::Polygon2 {
+        let c = Point2::new(self.center[0], self.center[1]);
+        let u = hybridmap_geometry::Vector2::new(self.yaw.cos(), self.yaw.sin());
+        let v = hybridmap_geometry::Vector2::new(-u.y, u.x);
+        let (a, b) = (u * (0.5 * self.width), v * (0.5 * self.depth));
+        hybridmap_geometry::Polygon2::new(vec![c - a - b, c + a - b, c + a + b, c - a + b])
+    }
 }
 
-#[derive(Serialize)]
-struct DoorJson {
-    id: usize,
-    rooms: [u32; 2],
-    segment: [[f64; 2]; 2],
-    width_m: f64,
+/// A room (node) in `topology.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RoomJson {
+    /// Room id, as in `rooms.png`.
+    pub id: u32,
+    /// Outline, metres.
+    pub polygon: Vec<[f64; 2]>,
+    /// Fitted rectangle.
+    pub rectangle: RectangleJson,
+    /// Whether the rectangle is the room's model (else its polygon is).
+    pub rectangular: bool,
+    /// Free area, square metres.
+    pub area_m2: f64,
+    /// Centroid of the free cells, metres.
+    pub centroid: [f64; 2],
+}
+
+/// A door (edge) in `topology.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DoorJson {
+    /// Door id.
+    pub id: usize,
+    /// The two rooms it joins, smaller id first.
+    pub rooms: [u32; 2],
+    /// Across the doorway, metres.
+    pub segment: [[f64; 2]; 2],
+    /// Clear width, metres.
+    pub width_m: f64,
+}
+
+/// What `topology.json` holds, as read back.
+#[derive(Debug, Clone, Deserialize)]
+pub struct TopologyFile {
+    /// The map the rooms were found on.
+    pub map: MapJson,
+    /// The rooms.
+    pub rooms: Vec<RoomJson>,
+    /// The doors.
+    pub doors: Vec<DoorJson>,
+}
+
+/// Reads a `topology.json`.
+pub fn read_topology_json(path: &Path) -> Result<TopologyFile> {
+    use anyhow::Context;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 #[derive(Serialize)]

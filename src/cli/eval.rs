@@ -1,7 +1,10 @@
 //! `hybridmap eval`: results against ground truth.
 
 use anyhow::Result;
-use hybridmap_eval::evaluate_trajectory;
+use hybridmap_eval::{
+    FoundDoor, FoundRoom, TopologyScores, TrueDoor, TrueRoom, evaluate_trajectory, score_topology,
+};
+use hybridmap_geometry::{Point2, Polygon2};
 use hybridmap_formats::label_image::read_label_png;
 use hybridmap_formats::map_server::read_grayscale;
 use hybridmap_formats::tum::read_tum;
@@ -52,6 +55,23 @@ enum What {
         #[arg(long, value_name = "M", default_value_t = 0.05)]
         resolution: f64,
         /// A found door matches a true one within this distance, metres.
+        #[arg(long, value_name = "M", default_value_t = 0.5)]
+        door_tolerance: f64,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A topological map against a simulated world's truth: rooms matched one to one by
+    /// the IoU of their rectangles with the true rooms' outlines, doors by their centres.
+    Topology {
+        /// The map: a `topology.json` as `hybridmap rooms` or `hybridmap map` writes it.
+        topology: PathBuf,
+        /// The truth: a run's `truth/world.json`.
+        world: PathBuf,
+        /// A room matches a true room from this IoU on.
+        #[arg(long, value_name = "IOU", default_value_t = 0.5)]
+        min_iou: f64,
+        /// A found door matches a true one within this distance of its centre, metres.
         #[arg(long, value_name = "M", default_value_t = 0.5)]
         door_tolerance: f64,
         /// Print JSON instead of text.
@@ -121,7 +141,99 @@ pub fn run(args: &Args) -> Result<()> {
             }
             Ok(())
         }
+        What::Topology {
+            topology,
+            world,
+            min_iou,
+            door_tolerance,
+            json,
+        } => {
+            let s = evaluate_topology(topology, world, *min_iou, *door_tolerance)?;
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&s)?);
+            } else {
+                print_topology_scores(&s);
+            }
+            Ok(())
+        }
     }
+}
+
+/// Scores `topology.json` against `world.json` (see `eval topology`).
+pub fn evaluate_topology(
+    topology: &Path,
+    world: &Path,
+    min_iou: f64,
+    door_tolerance_m: f64,
+) -> Result<TopologyScores> {
+    let found = hybridmap::topology_out::read_topology_json(topology)?;
+    let truth: hybridmap::world_json::WorldTruth = hybridmap::run_dir::read_json(world)?;
+    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
+    let true_rooms: Vec<TrueRoom> = truth
+        .rooms
+        .iter()
+        .map(|r| TrueRoom {
+            id: r.id,
+            name: r.name.clone(),
+            polygon: Polygon2::new(r.polygon.iter().map(|&p| point(p)).collect()),
+        })
+        .collect();
+    let true_doors: Vec<TrueDoor> = truth
+        .doors
+        .iter()
+        .map(|d| TrueDoor {
+            id: d.id,
+            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
+            rooms: d.rooms,
+        })
+        .collect();
+    let found_rooms: Vec<FoundRoom> = found
+        .rooms
+        .iter()
+        .map(|r| FoundRoom {
+            id: r.id,
+            rectangle: r.rectangle.polygon(),
+        })
+        .collect();
+    let found_doors: Vec<FoundDoor> = found
+        .doors
+        .iter()
+        .map(|d| FoundDoor {
+            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
+            rooms: d.rooms,
+        })
+        .collect();
+    Ok(score_topology(
+        &true_rooms,
+        &true_doors,
+        &found_rooms,
+        &found_doors,
+        min_iou,
+        door_tolerance_m,
+    ))
+}
+
+/// Prints topology scores as a table.
+pub fn print_topology_scores(s: &TopologyScores) {
+    println!("{:<16} {:>6} {:>7}", "room", "found", "IoU");
+    for r in &s.rooms {
+        let found = r.found_id.map_or("-".to_string(), |id| id.to_string());
+        println!("{:<16} {:>6} {:>7.3}", r.name, found, r.iou);
+    }
+    println!(
+        "rooms         {} of {} found, {} extra; rectangle IoU mean {:.3}, min {:.3}",
+        s.rooms_found,
+        s.rooms.len(),
+        s.extra_rooms,
+        s.mean_iou,
+        s.min_iou
+    );
+    println!(
+        "doors         {} of {} found, {} extra",
+        s.doors_found,
+        s.doors.len(),
+        s.extra_doors
+    );
 }
 
 /// Room and door scores of a segmentation.

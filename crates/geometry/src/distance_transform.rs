@@ -119,13 +119,13 @@ mod tests {
         for (w, h) in [(1, 1), (7, 3), (13, 17), (31, 9)] {
             let free: Vec<bool> = (0..w * h).map(|_| next() % 10 != 0).collect();
             let d = squared_distance_transform(&free, w, h);
-            for i in 0..w * h {
+            for (i, &di) in d.iter().enumerate() {
                 let (c, r) = ((i % w) as f64, (i / w) as f64);
                 let brute = (0..w * h)
                     .filter(|&j| !free[j])
                     .map(|j| ((j % w) as f64 - c).powi(2) + ((j / w) as f64 - r).powi(2))
                     .fold(1e20, f64::min);
-                assert_eq!(d[i], brute, "cell {i} of {w} x {h}");
+                assert_eq!(di, brute, "cell {i} of {w} x {h}");
             }
         }
     }

@@ -97,6 +97,47 @@ impl Polygon2 {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The part of this polygon inside the convex polygon `clip` (Sutherland–Hodgman). This
+    /// polygon may be concave: the result then has the right area but may run along `clip`'s
+    /// edges between its pieces. Empty when they do not overlap or `clip` is degenerate.
+    pub fn clip_to_convex(&self, clip: &Polygon2) -> Polygon2 {
+        let orientation = clip.signed_area().signum();
+        if orientation == 0.0 || clip.vertices.len() < 3 {
+            return Polygon2::default();
+        }
+        let mut output = self.vertices.clone();
+        for edge in clip.edges() {
+            if output.is_empty() {
+                break;
+            }
+            let along = edge.b - edge.a;
+            // Positive on the inner side of the edge, whichever way `clip` turns.
+            let side = |p: &Point2| orientation * along.perp(&(p - edge.a));
+            let input = std::mem::take(&mut output);
+            for (i, current) in input.iter().enumerate() {
+                let previous = input[(i + input.len() - 1) % input.len()];
+                let (sc, sp) = (side(current), side(&previous));
+                if sc >= 0.0 {
+                    if sp < 0.0 {
+                        output.push(previous + (current - previous) * (sp / (sp - sc)));
+                    }
+                    output.push(*current);
+                } else if sp >= 0.0 {
+                    output.push(previous + (current - previous) * (sp / (sp - sc)));
+                }
+            }
+        }
+        Polygon2::new(output)
+    }
+
+    /// Intersection over union of this polygon with the convex polygon `convex`; 0 when
+    /// both are empty.
+    pub fn iou_with_convex(&self, convex: &Polygon2) -> f64 {
+        let inter = self.clip_to_convex(convex).area();
+        let union = self.area() + convex.area() - inter;
+        if union > 0.0 { inter / union } else { 0.0 }
+    }
+
     /// Axis-aligned bounds `(min, max)`; `None` for an empty polygon.
     pub fn bounds(&self) -> Option<(Point2, Point2)> {
         let first = *self.vertices.first()?;
@@ -144,6 +185,52 @@ pub fn convex_hull(points: &[Point2]) -> Vec<Point2> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clipping_to_a_convex_polygon() {
+        let square = Polygon2::rectangle(0.0, 0.0, 2.0, 2.0);
+        // Overlap of a quarter, whatever the clip polygon's orientation.
+        let shifted = Polygon2::rectangle(1.0, 1.0, 3.0, 3.0);
+        let mut clockwise = shifted.clone();
+        clockwise.vertices.reverse();
+        for clip in [&shifted, &clockwise] {
+            assert!((square.clip_to_convex(clip).area() - 1.0).abs() < 1e-12);
+        }
+        assert!((square.iou_with_convex(&shifted) - 1.0 / 7.0).abs() < 1e-12);
+        assert!((square.iou_with_convex(&square) - 1.0).abs() < 1e-12);
+        let apart = Polygon2::rectangle(5.0, 5.0, 6.0, 6.0);
+        assert_eq!(square.iou_with_convex(&apart), 0.0);
+        // A concave L of area 3 clipped by a diamond around the notch: area by sampling.
+        let l = Polygon2::new(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(2.0, 0.0),
+            Point2::new(2.0, 1.0),
+            Point2::new(1.0, 1.0),
+            Point2::new(1.0, 2.0),
+            Point2::new(0.0, 2.0),
+        ]);
+        let diamond = Polygon2::new(vec![
+            Point2::new(1.0, -0.2),
+            Point2::new(2.2, 1.0),
+            Point2::new(1.0, 2.2),
+            Point2::new(-0.2, 1.0),
+        ]);
+        let n = 400;
+        let mut inside = 0;
+        for i in 0..n {
+            for j in 0..n {
+                let p = Point2::new(
+                    -0.5 + 3.0 * (i as f64 + 0.5) / n as f64,
+                    -0.5 + 3.0 * (j as f64 + 0.5) / n as f64,
+                );
+                if l.contains(&p) && diamond.contains(&p) {
+                    inside += 1;
+                }
+            }
+        }
+        let sampled = inside as f64 * 9.0 / (n * n) as f64;
+        assert!((l.clip_to_convex(&diamond).area() - sampled).abs() < 0.02);
+    }
 
     #[test]
     fn rectangle_area_centroid_containment() {
