@@ -234,7 +234,8 @@ mod tests {
         assert!((s.rooms[0].iou - iou).abs() < 1e-9);
         assert!((s.min_iou - iou).abs() < 1e-9);
         assert_eq!((s.doors_found, s.extra_doors, s.extra_rooms), (1, 0, 0));
-        assert!((s.doors[0].centre_error_m.unwrap() - 0.05f64.hypot(0.2)).abs() < 1e-9);
+        let error = s.doors[0].centre_error_m.expect("the door is found");
+        assert!((error - 0.05f64.hypot(0.2)).abs() < 1e-9);
     }
 
     #[test]
