@@ -6,10 +6,15 @@
 //! `hybridmap-formats`.
 
 pub mod laser_log;
+pub mod map_eval;
+pub mod map_out;
+pub mod map_pipeline;
 pub mod maps;
 pub mod planes_out;
 pub mod planes_truth;
+pub mod report;
 pub mod run_dir;
 pub mod scan_input;
 pub mod topology_out;
+pub mod topology_truth;
 pub mod world_json;

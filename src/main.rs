@@ -25,6 +25,8 @@ enum Command {
     Planes(cli::planes::Args),
     /// Topological map: rooms and doors of an occupancy map or floor plan (rooms.png, topology.json, topology.svg).
     Rooms(cli::rooms::Args),
+    /// The whole pipeline on a recorded run: grid SLAM, planes per stop, 3D walls, hybrid grid, rooms and doors, report.html.
+    Map(cli::map::Args),
     /// Run the pipeline on the embedded office and print a summary.
     Demo(cli::demo::Args),
 }
@@ -37,6 +39,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => cli::eval::run(&args),
         Command::Planes(args) => cli::planes::run(&args),
         Command::Rooms(args) => cli::rooms::run(&args),
+        Command::Map(args) => cli::map::run(&args),
         Command::Demo(args) => cli::demo::run(&args),
     };
     match result {

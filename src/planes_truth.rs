@@ -95,7 +95,8 @@ pub fn load_truth(index_path: &Path, stops: &[usize]) -> Result<StopTruth, ScanI
     })
 }
 
-fn room_rectangle(world: &WorldTruth, id: u32) -> Option<RoomRectangle> {
+/// The free rectangle of room `id` of the truth: between the faces of its walls.
+pub fn room_rectangle(world: &WorldTruth, id: u32) -> Option<RoomRectangle> {
     let room = world.rooms.iter().find(|r| r.id == id)?;
     let outline = Polygon2::new(
         room.polygon

@@ -1,13 +1,11 @@
 //! `hybridmap eval`: results against ground truth.
 
 use anyhow::Result;
-use hybridmap_eval::{
-    FoundDoor, FoundRoom, TopologyScores, TrueDoor, TrueRoom, evaluate_trajectory, score_topology,
-};
-use hybridmap_geometry::{Point2, Polygon2};
+use hybridmap_eval::{FoundDoor, FoundRoom, TopologyScores, evaluate_trajectory, score_topology};
 use hybridmap_formats::label_image::read_label_png;
 use hybridmap_formats::map_server::read_grayscale;
 use hybridmap_formats::tum::read_tum;
+use hybridmap_geometry::Point2;
 use hybridmap_topology::evaluate::{
     DoorScores, RoomScores, door_scores, doors_of_labels, label_components, room_scores, true_doors,
 };
@@ -62,7 +60,8 @@ enum What {
         json: bool,
     },
     /// A topological map against a simulated world's truth: rooms matched one to one by
-    /// the IoU of their rectangles with the true rooms' outlines, doors by their centres.
+    /// the IoU of their rectangles with the true rooms' free rectangles (between the faces
+    /// of their walls), doors by their centres.
     Topology {
         /// The map: a `topology.json` as `hybridmap rooms` or `hybridmap map` writes it.
         topology: PathBuf,
@@ -169,24 +168,7 @@ pub fn evaluate_topology(
     let found = hybridmap::topology_out::read_topology_json(topology)?;
     let truth: hybridmap::world_json::WorldTruth = hybridmap::run_dir::read_json(world)?;
     let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
-    let true_rooms: Vec<TrueRoom> = truth
-        .rooms
-        .iter()
-        .map(|r| TrueRoom {
-            id: r.id,
-            name: r.name.clone(),
-            polygon: Polygon2::new(r.polygon.iter().map(|&p| point(p)).collect()),
-        })
-        .collect();
-    let true_doors: Vec<TrueDoor> = truth
-        .doors
-        .iter()
-        .map(|d| TrueDoor {
-            id: d.id,
-            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
-            rooms: d.rooms,
-        })
-        .collect();
+    let (true_rooms, true_doors) = hybridmap::topology_truth::true_topology(&truth);
     let found_rooms: Vec<FoundRoom> = found
         .rooms
         .iter()

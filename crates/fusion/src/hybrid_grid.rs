@@ -136,8 +136,8 @@ pub fn hybrid_grid(
     config: &HybridConfig,
 ) -> HybridGrid {
     let n = frame.width * frame.height;
-    let layers = (((config.band_m[1] - config.band_m[0]) / config.layer_m).ceil() as usize)
-        .clamp(1, 16);
+    let layers =
+        (((config.band_m[1] - config.band_m[0]) / config.layer_m).ceil() as usize).clamp(1, 16);
     let evidence: Vec<StopEvidence> = stops
         .par_iter()
         .map(|s| stop_evidence(&frame, s, layers, config))
@@ -274,7 +274,10 @@ fn stop_evidence(
     StopEvidence {
         hit,
         through,
-        wall: wall_points.iter().map(|&c| u32::from(c) >= config.min_hits).collect(),
+        wall: wall_points
+            .iter()
+            .map(|&c| u32::from(c) >= config.min_hits)
+            .collect(),
     }
 }
 
@@ -310,7 +313,11 @@ mod tests {
         (0..3600)
             .map(|k| {
                 let a = k as f64 * std::f64::consts::TAU / 3600.0;
-                [(cx + radius * a.cos()) as f32, (cy + radius * a.sin()) as f32, 0.0]
+                [
+                    (cx + radius * a.cos()) as f32,
+                    (cy + radius * a.sin()) as f32,
+                    0.0,
+                ]
             })
             .collect()
     }
@@ -349,8 +356,17 @@ mod tests {
         let g = hybrid_grid(frame, &base, &[a, b], &HybridConfig::default());
         let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
         let i = at(1.32, 0.32);
-        assert!(g.added[i] && g.cells[i] == 100, "table edge: {} {} {}", g.added[i], g.rejected[i], g.cells[i]);
-        assert!(!g.added[at(-1.58, 0.12)] && g.rejected[at(-1.58, 0.12)], "person");
+        assert!(
+            g.added[i] && g.cells[i] == 100,
+            "table edge: {} {} {}",
+            g.added[i],
+            g.rejected[i],
+            g.cells[i]
+        );
+        assert!(
+            !g.added[at(-1.58, 0.12)] && g.rejected[at(-1.58, 0.12)],
+            "person"
+        );
         assert_eq!(g.cells[at(-1.58, 0.12)], 0);
         // Without the second stop nothing contradicts the person.
         let g = hybrid_grid(frame, &base, &[a], &HybridConfig::default());
@@ -376,6 +392,9 @@ mod tests {
         let g = hybrid_grid(frame, &base, &[stop], &HybridConfig::default());
         let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
         assert!(g.wall[at(-1.0, 2.0)] && g.cells[at(-1.0, 2.0)] == 100);
-        assert!(!g.wall[at(0.5, 2.0)] && g.cells[at(0.5, 2.0)] == -1, "doorway");
+        assert!(
+            !g.wall[at(0.5, 2.0)] && g.cells[at(0.5, 2.0)] == -1,
+            "doorway"
+        );
     }
 }

@@ -140,7 +140,11 @@ fn free_fraction(
             }
         }
     }
-    if total == 0 { 0.0 } else { free as f64 / total as f64 }
+    if total == 0 {
+        0.0
+    } else {
+        free as f64 / total as f64
+    }
 }
 
 #[cfg(test)]
@@ -176,7 +180,7 @@ mod tests {
             depth: 4.4,
         }];
         let walls = [
-            wall(0.0, 0.0, 6.0, 0.0, 0.0, 1.0),  // behind the sideboard, facing the room
+            wall(0.0, 0.0, 6.0, 0.0, 0.0, 1.0), // behind the sideboard, facing the room
             wall(0.0, 5.0, 6.0, 5.0, 0.0, -1.0), // the north side is at its wall already
             wall(0.0, -0.5, 6.0, -0.5, 0.0, -1.0), // facing away: another room's
         ];

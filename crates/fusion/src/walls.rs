@@ -277,7 +277,11 @@ mod tests {
         assert!((long.segment.length() - 6.0).abs() < 0.01);
         assert!(long.segment.a.y.abs() < 0.02 && long.segment.b.y.abs() < 0.02);
         assert!(!long.candidate, "one view was a full wall");
-        assert!(walls.iter().any(|w| w.stops == vec![2] && w.normal.y < -0.99));
+        assert!(
+            walls
+                .iter()
+                .any(|w| w.stops == vec![2] && w.normal.y < -0.99)
+        );
     }
 
     #[test]

@@ -1,0 +1,110 @@
+//! Wall recall by length: how much of the true walls' faces a grid map has occupied.
+
+use hybridmap_geometry::{Point2, Segment2};
+use serde::Serialize;
+
+/// The pieces of a vertical face at height `z_m`: the polygon (3D vertices, in order) cut
+/// by the horizontal plane `z = z_m`, as 2D segments. Doorways cut out of the face leave
+/// gaps between the pieces.
+pub fn face_at_height(polygon: &[[f64; 3]], z_m: f64) -> Vec<Segment2> {
+    let n = polygon.len();
+    let mut crossings: Vec<Point2> = Vec::new();
+    for i in 0..n {
+        let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+        // Half-open on z so that a vertex on the plane counts once.
+        if (a[2] <= z_m) != (b[2] <= z_m) {
+            let t = (z_m - a[2]) / (b[2] - a[2]);
+            crossings.push(Point2::new(
+                a[0] + t * (b[0] - a[0]),
+                a[1] + t * (b[1] - a[1]),
+            ));
+        }
+    }
+    let Some(&first) = crossings.first() else {
+        return Vec::new();
+    };
+    // Order along the face's horizontal direction.
+    let far = crossings
+        .iter()
+        .copied()
+        .max_by(|p, q| (p - first).norm().total_cmp(&(q - first).norm()))
+        .unwrap_or(first);
+    let dir = far - first;
+    crossings.sort_by(|p, q| (p - first).dot(&dir).total_cmp(&(q - first).dot(&dir)));
+    crossings
+        .chunks_exact(2)
+        .map(|c| Segment2::new(c[0], c[1]))
+        .filter(|s| s.length() > 0.0)
+        .collect()
+}
+
+/// Length of wall found against length of wall true.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WallRecall {
+    /// Metres of true wall face with an occupied cell near.
+    pub found_m: f64,
+    /// Metres of true wall face.
+    pub true_m: f64,
+    /// `found_m / true_m` (1 when there is no wall).
+    pub recall: f64,
+}
+
+/// Samples the faces every `step_m` and counts the length where `occupied_near` holds.
+pub fn wall_recall(
+    faces: &[Segment2],
+    step_m: f64,
+    occupied_near: impl Fn(Point2) -> bool,
+) -> WallRecall {
+    let (mut found, mut total) = (0.0, 0.0);
+    for f in faces {
+        let length = f.length();
+        let samples = (length / step_m).ceil().max(1.0) as usize;
+        let piece = length / samples as f64;
+        for k in 0..samples {
+            let p = f.a + (f.b - f.a) * ((k as f64 + 0.5) / samples as f64);
+            total += piece;
+            if occupied_near(p) {
+                found += piece;
+            }
+        }
+    }
+    WallRecall {
+        found_m: found,
+        true_m: total,
+        recall: if total > 0.0 { found / total } else { 1.0 },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_face_with_a_doorway_is_two_pieces_below_the_lintel() {
+        // A 6 m face at y = 1 with a door from x = 2 to 3, 2 m high, ceiling 2.8 m.
+        let face = [
+            [0.0, 1.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [2.0, 1.0, 2.0],
+            [3.0, 1.0, 2.0],
+            [3.0, 1.0, 0.0],
+            [6.0, 1.0, 0.0],
+            [6.0, 1.0, 2.8],
+            [0.0, 1.0, 2.8],
+        ];
+        let low = face_at_height(&face, 0.5);
+        assert_eq!(low.len(), 2);
+        let total: f64 = low.iter().map(Segment2::length).sum();
+        assert!((total - 5.0).abs() < 1e-9);
+        assert_eq!(face_at_height(&face, 2.5).len(), 1);
+        assert!(face_at_height(&face, 3.0).is_empty());
+    }
+
+    #[test]
+    fn recall_counts_the_covered_length() {
+        let faces = [Segment2::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0))];
+        let r = wall_recall(&faces, 0.01, |p| p.x < 3.0);
+        assert!((r.recall - 0.75).abs() < 1e-9 && (r.true_m - 4.0).abs() < 1e-9);
+        assert_eq!(wall_recall(&[], 0.01, |_| false).recall, 1.0);
+    }
+}

@@ -1,0 +1,143 @@
+//! `hybridmap map`: the whole pipeline on a recorded run, with its report.
+
+use super::progress::Bars;
+use anyhow::Result;
+use hybridmap::map_eval::{MapEvaluation, evaluate};
+use hybridmap::map_out::write_outputs;
+use hybridmap::map_pipeline::{HybridRun, MapConfig, run_pipeline};
+use hybridmap::report::report_html;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of `hybridmap map`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The run: a directory with `log.clf`, `sweeps.json` and `sweeps/` (as `hybridmap
+    /// simulate` writes it); scored against its `truth/` when it has one.
+    #[arg(value_name = "RUN_DIR")]
+    pub run: PathBuf,
+    /// Output folder (see README: maps, trajectory, planes, topology, report.html).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Seed of every random draw (SLAM, RANSAC) [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Settings (TOML with the sections slam, planes, walls, hybrid, topology, refine).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+}
+
+/// Runs the pipeline on `run` into `out` and prints its summary; returns what it made.
+pub fn map_run(
+    run: &Path,
+    out: &Path,
+    replace: bool,
+    cfg: &MapConfig,
+) -> Result<(HybridRun, Option<MapEvaluation>)> {
+    if !run.join("log.clf").exists() {
+        anyhow::bail!(
+            "{}: not a run directory (no log.clf; `hybridmap simulate --out DIR` writes one)",
+            run.display()
+        );
+    }
+    if out.exists() && !replace {
+        anyhow::bail!(
+            "{} exists; choose another --out or pass --force to replace it",
+            out.display()
+        );
+    }
+    let bars = Bars::new();
+    let result = run_pipeline(run, cfg, &bars)?;
+    bars.finish();
+    let t = Instant::now();
+    let evaluation = evaluate(run, &result)?;
+    let eval_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let name = run
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| run.display().to_string());
+    let html = report_html(&name, &result, evaluation.as_ref())?;
+    write_outputs(out, replace, &result, evaluation.as_ref(), &html)?;
+    let write_s = t.elapsed().as_secs_f64();
+    print_summary(&result, evaluation.as_ref(), eval_s, write_s);
+    println!("report       {}", out.join("report.html").display());
+    Ok((result, evaluation))
+}
+
+fn print_summary(run: &HybridRun, e: Option<&MapEvaluation>, eval_s: f64, write_s: f64) {
+    for (name, s) in &run.stage_s {
+        println!("  {:>8.3} s  {name}", s);
+    }
+    println!("  {eval_s:>8.3} s  evaluation");
+    println!("  {write_s:>8.3} s  report and files");
+    println!(
+        "stops        {}, {} wall views fused into {} walls; {} places",
+        run.stops.len(),
+        run.wall_views.len(),
+        run.walls.len(),
+        run.places.len()
+    );
+    println!(
+        "rooms        {} rooms, {} doors ({} rectangle sides moved to 3D walls); 2D alone: {} rooms, {} doors",
+        run.topology.rooms.len(),
+        run.topology.doors.len(),
+        run.pushes,
+        run.topology_2d.rooms.len(),
+        run.topology_2d.doors.len()
+    );
+    let Some(e) = e else {
+        return;
+    };
+    println!(
+        "pose         ATE {:.3} m, heading {:.2} deg",
+        e.pose.ate_rmse_m, e.pose.rotation_rmse_deg
+    );
+    for (what, t) in [("2D alone", &e.topology_2d), ("hybrid", &e.topology)] {
+        println!(
+            "{:<12} rooms {}/{} ({} extra), doors {}/{} ({} extra), rectangle IoU min {:.3}, mean {:.3}",
+            what,
+            t.rooms_found,
+            t.rooms.len(),
+            t.extra_rooms,
+            t.doors_found,
+            t.doors.len(),
+            t.extra_doors,
+            t.min_iou,
+            t.mean_iou
+        );
+    }
+    println!(
+        "walls        recall by length {:.1} % (2D alone {:.1} %) of {:.1} m",
+        100.0 * e.walls.recall,
+        100.0 * e.walls_2d.recall,
+        e.walls.true_m
+    );
+    println!(
+        "tables       {} of {} found ({} extra), height error max {:.3} m, mean {:.3} m",
+        e.tables.found,
+        e.tables.true_tables,
+        e.tables.extra,
+        e.tables.max_height_error_m,
+        e.tables.mean_height_error_m
+    );
+    println!(
+        "planes       precision {:.3}, recall {:.3}, label accuracy {:.4}",
+        e.planes.detection.precision, e.planes.detection.recall, e.planes.label_accuracy
+    );
+}
+
+/// Runs `hybridmap map`.
+pub fn run(args: &Args) -> Result<()> {
+    let mut cfg: MapConfig = super::read_config(args.config.as_deref())?;
+    if let Some(seed) = args.seed {
+        cfg.slam.seed = seed;
+        cfg.planes.seed = seed;
+    }
+    map_run(&args.run, &args.out, args.force, &cfg)?;
+    Ok(())
+}

@@ -1,0 +1,223 @@
+//! `hybridmap map` against a simulated run's truth: pose, rooms and doors (2D alone and
+//! hybrid), wall recall by length (2D alone and hybrid), table tops and planes.
+
+use crate::map_pipeline::HybridRun;
+use crate::planes_truth::{
+    Evaluation as PlanesEvaluation, evaluate as evaluate_planes, load_truth,
+};
+use crate::run_dir::read_json;
+use crate::topology_truth::{found_topology, true_topology};
+use crate::world_json::WorldTruth;
+use anyhow::Result;
+use hybridmap_eval::{
+    FoundDoor, FoundRoom, TopologyScores, TrajectoryErrors, WallRecall, evaluate_trajectory,
+    face_at_height, score_topology, wall_recall,
+};
+use hybridmap_formats::map_server::OccupancyMap;
+use hybridmap_formats::tum::read_tum;
+use hybridmap_fusion::PlaceKind;
+use hybridmap_geometry::{Point2, Polygon2, Pose2};
+use hybridmap_world::SurfaceLabel;
+use serde::Serialize;
+use std::path::Path;
+
+/// Height at which the true walls are cut for the wall recall: a robot's body height, below
+/// furniture tops, where a wall hidden behind a sideboard is missing from a planar map.
+pub const WALL_CUT_M: f64 = 0.5;
+/// A wall sample is found when an occupied cell lies this near, metres.
+pub const WALL_TOLERANCE_M: f64 = 0.1;
+/// A found table top matches a true one when its centre lies inside it or this near.
+pub const TABLE_TOLERANCE_M: f64 = 0.3;
+
+/// How the table tops were found.
+#[derive(Debug, Clone, Serialize)]
+pub struct TableScores {
+    /// True table tops (work surfaces of at least 0.25 m²).
+    pub true_tables: usize,
+    /// Of them, matched by a found table top.
+    pub found: usize,
+    /// Found table tops matching none.
+    pub extra: usize,
+    /// Largest height error of the matched ones, metres.
+    pub max_height_error_m: f64,
+    /// Mean height error of the matched ones, metres.
+    pub mean_height_error_m: f64,
+}
+
+/// What `evaluation.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct MapEvaluation {
+    /// The SLAM path against the true one.
+    pub pose: TrajectoryErrors,
+    /// Rooms and doors of the planar grid alone.
+    pub topology_2d: TopologyScores,
+    /// Rooms and doors of the hybrid map.
+    pub topology: TopologyScores,
+    /// Wall recall of the planar grid alone.
+    pub walls_2d: WallRecall,
+    /// Wall recall of the hybrid grid.
+    pub walls: WallRecall,
+    /// Table tops.
+    pub tables: TableScores,
+    /// The merged planes against the per-point truth.
+    pub planes: PlanesEvaluation,
+}
+
+/// Scores `result` against the truth of the run `run`, if it has one (`truth/`).
+pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>> {
+    let world_path = run.join("truth/world.json");
+    if !world_path.exists() {
+        return Ok(None);
+    }
+    let world: WorldTruth = read_json(&world_path)?;
+    let truth_path: Vec<(f64, Pose2)> = read_tum(&run.join("truth/trajectory.tum"))?
+        .iter()
+        .map(|p| (p.timestamp_s, p.planar()))
+        .collect();
+    let pose = evaluate_trajectory(&result.slam.trajectory, &truth_path, 0.02, 1.0)?;
+    // Found geometry into the world frame.
+    let world_from_map = pose.alignment;
+
+    let (true_rooms, true_doors) = true_topology(&world);
+    let score = |topology| {
+        let (rooms, doors) = found_topology(topology);
+        let rooms: Vec<FoundRoom> = rooms
+            .into_iter()
+            .map(|r| FoundRoom {
+                rectangle: transform_polygon(&world_from_map, &r.rectangle),
+                ..r
+            })
+            .collect();
+        let doors: Vec<FoundDoor> = doors
+            .into_iter()
+            .map(|d| FoundDoor {
+                centre: world_from_map.transform_point(d.centre),
+                ..d
+            })
+            .collect();
+        score_topology(&true_rooms, &true_doors, &rooms, &doors, 0.5, 0.5)
+    };
+    let topology_2d = score(&result.topology_2d);
+    let topology = score(&result.topology);
+
+    let faces: Vec<_> = world
+        .surfaces
+        .iter()
+        .filter(|s| s.label == SurfaceLabel::Wall && s.room.is_some())
+        .flat_map(|s| {
+            let polygon: Vec<[f64; 3]> = s.polygon.iter().map(|p| [p.x, p.y, p.z]).collect();
+            face_at_height(&polygon, WALL_CUT_M)
+        })
+        .collect();
+    let map_from_world = world_from_map.inverse();
+    let recall = |map: &OccupancyMap| {
+        wall_recall(&faces, 0.02, |p| {
+            occupied_near(map, map_from_world.transform_point(p), WALL_TOLERANCE_M)
+        })
+    };
+    let walls_2d = recall(&result.map_2d);
+    let walls = recall(&result.map_hybrid);
+
+    let true_tables: Vec<(Polygon2, f64)> = world
+        .surfaces
+        .iter()
+        .filter(|s| s.label == SurfaceLabel::Table && s.area_m2 >= 0.25)
+        .map(|s| {
+            let outline = Polygon2::new(s.polygon.iter().map(|p| Point2::new(p.x, p.y)).collect());
+            let z = s.polygon.first().map_or(0.0, |p| p.z);
+            (outline, z - world.floor_z_m)
+        })
+        .collect();
+    let found_tables: Vec<(Point2, f64)> = result
+        .places
+        .iter()
+        .filter(|p| p.kind == PlaceKind::TableTop)
+        .map(|p| (world_from_map.transform_point(p.centroid), p.height_m))
+        .collect();
+    let tables = score_tables(&true_tables, &found_tables);
+
+    let planes_truth = load_truth(&run.join("sweeps.json"), &[])?;
+    let planes = evaluate_planes(&result.merged_planes, &planes_truth);
+    Ok(Some(MapEvaluation {
+        pose,
+        topology_2d,
+        topology,
+        walls_2d,
+        walls,
+        tables,
+        planes,
+    }))
+}
+
+fn transform_polygon(pose: &Pose2, polygon: &Polygon2) -> Polygon2 {
+    Polygon2::new(
+        polygon
+            .vertices
+            .iter()
+            .map(|&p| pose.transform_point(p))
+            .collect(),
+    )
+}
+
+/// Whether an occupied cell of `map` has its centre within `radius_m` of `p`.
+fn occupied_near(map: &OccupancyMap, p: Point2, radius_m: f64) -> bool {
+    let res = map.resolution_m;
+    let reach = (radius_m / res).ceil() as i64;
+    let Some((c, r)) = map.world_to_cell(p.x, p.y) else {
+        return false;
+    };
+    for dr in -reach..=reach {
+        for dc in -reach..=reach {
+            let (x, y) = (c as i64 + dc, r as i64 + dr);
+            if x < 0 || y < 0 {
+                continue;
+            }
+            let (x, y) = (x as usize, y as usize);
+            if map.get(x, y).is_some_and(|v| v >= 65) {
+                let (cx, cy) = map.cell_center(x, y);
+                if (cx - p.x).hypot(cy - p.y) <= radius_m + 0.5 * res {
+                    return true;
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Matches found table tops (centre, height) to true ones (outline, height), each used once,
+/// the found centre inside the outline or within [`TABLE_TOLERANCE_M`] of it.
+fn score_tables(truth: &[(Polygon2, f64)], found: &[(Point2, f64)]) -> TableScores {
+    let mut used = vec![false; found.len()];
+    let mut errors = Vec::new();
+    for (outline, height) in truth {
+        let best = found
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, (c, h))| {
+                let d = if outline.contains(c) {
+                    0.0
+                } else {
+                    outline.boundary_distance(c)
+                };
+                (k, d, (h - height).abs())
+            })
+            .filter(|&(_, d, _)| d <= TABLE_TOLERANCE_M)
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.2.total_cmp(&b.2)));
+        if let Some((k, _, e)) = best {
+            used[k] = true;
+            errors.push(e);
+        }
+    }
+    TableScores {
+        true_tables: truth.len(),
+        found: errors.len(),
+        extra: used.iter().filter(|&&u| !u).count(),
+        max_height_error_m: errors.iter().copied().fold(0.0, f64::max),
+        mean_height_error_m: if errors.is_empty() {
+            0.0
+        } else {
+            errors.iter().sum::<f64>() / errors.len() as f64
+        },
+    }
+}

@@ -1,0 +1,177 @@
+//! What `hybridmap map` writes, staged in a directory beside `OUT` and moved into place
+//! when complete:
+//!
+//! ```text
+//! OUT/
+//!   map_2d.pgm, .yaml, .png       the planar SLAM grid (map_server, trinary)
+//!   map_hybrid.pgm, .yaml, .png   the hybrid grid: 3D obstacles and wall cells occupied
+//!   trajectory.tum                the SLAM path, one pose per front scan
+//!   planes/stop_NNNN.json         each stop's planes, map frame (as `hybridmap planes`)
+//!   planes/merged.json            the planes of all stops together
+//!   rooms.png                     16-bit room ids of the hybrid map
+//!   topology.json                 rooms (with their places), doors, the fused 3D walls
+//!   topology_2d.json              rooms and doors of the planar grid alone
+//!   evaluation.json               scores against the truth (simulated runs)
+//!   report.html                   the self-contained report
+//! ```
+
+use crate::map_eval::MapEvaluation;
+use crate::map_pipeline::HybridRun;
+use crate::planes_out::PlanesJson;
+use crate::topology_out::{topology_json, write_rooms_png};
+use anyhow::{Context, Result};
+use hybridmap_formats::map_server::{write_map, write_png};
+use hybridmap_formats::tum::{StampedPose, write_tum};
+use hybridmap_formats::write_atomically;
+use serde_json::{Value, json};
+use std::path::Path;
+
+fn round_mm(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+/// `topology.json` of the hybrid map: the graph, each room's places, the 3D walls.
+pub fn hybrid_topology_json(run: &HybridRun) -> Value {
+    let mut value = topology_json(&run.map_hybrid, &run.topology, None);
+    if let Some(rooms) = value.get_mut("rooms").and_then(Value::as_array_mut) {
+        for room in rooms {
+            let id = room.get("id").and_then(Value::as_u64);
+            let places: Vec<Value> = run
+                .places
+                .iter()
+                .filter(|p| p.room.map(u64::from) == id)
+                .map(|p| {
+                    json!({
+                        "kind": p.kind,
+                        "height_m": round_mm(p.height_m),
+                        "area_m2": round_mm(p.area_m2),
+                        "centroid": [round_mm(p.centroid.x), round_mm(p.centroid.y)],
+                        "outline": p.outline.vertices.iter()
+                            .map(|v| [round_mm(v.x), round_mm(v.y)]).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            if let Some(obj) = room.as_object_mut() {
+                obj.insert("places".into(), Value::Array(places));
+            }
+        }
+    }
+    let walls: Vec<Value> = run
+        .walls
+        .iter()
+        .map(|w| {
+            json!({
+                "segment": [[round_mm(w.segment.a.x), round_mm(w.segment.a.y)],
+                            [round_mm(w.segment.b.x), round_mm(w.segment.b.y)]],
+                "normal": [round_mm(w.normal.x), round_mm(w.normal.y)],
+                "candidate": w.candidate,
+                "stops": w.stops,
+            })
+        })
+        .collect();
+    if let Some(obj) = value.as_object_mut() {
+        obj.insert("walls_3d".into(), Value::Array(walls));
+        let unplaced: Vec<Value> = run
+            .places
+            .iter()
+            .filter(|p| p.room.is_none())
+            .map(|p| {
+                json!({"kind": p.kind, "height_m": round_mm(p.height_m),
+                            "centroid": [round_mm(p.centroid.x), round_mm(p.centroid.y)]})
+            })
+            .collect();
+        obj.insert("places_outside_rooms".into(), Value::Array(unplaced));
+    }
+    value
+}
+
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    write_atomically(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+    Ok(())
+}
+
+/// Writes every output into `out` (which must not exist unless `replace`), atomically as a
+/// whole: into `OUT.partial-PID` first, renamed when complete.
+pub fn write_outputs(
+    out: &Path,
+    replace: bool,
+    run: &HybridRun,
+    evaluation: Option<&MapEvaluation>,
+    report_html: &str,
+) -> Result<()> {
+    if out.exists() && !replace {
+        anyhow::bail!(
+            "{} exists; choose another --out or pass --force to replace it",
+            out.display()
+        );
+    }
+    let name = out
+        .file_name()
+        .with_context(|| format!("{}: not a directory name", out.display()))?;
+    let mut staging_name = name.to_os_string();
+    staging_name.push(format!(".partial-{}", std::process::id()));
+    let staging = out.with_file_name(staging_name);
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging)
+            .with_context(|| format!("cannot remove {}", staging.display()))?;
+    }
+    std::fs::create_dir_all(staging.join("planes"))
+        .with_context(|| format!("cannot create {}", staging.display()))?;
+    let written = write_all(&staging, run, evaluation, report_html).and_then(|()| {
+        if out.exists() {
+            std::fs::remove_dir_all(out)
+                .with_context(|| format!("cannot replace {}", out.display()))?;
+        }
+        std::fs::rename(&staging, out)
+            .with_context(|| format!("cannot move the outputs to {}", out.display()))
+    });
+    if written.is_err() {
+        let _ = std::fs::remove_dir_all(&staging);
+    }
+    written
+}
+
+fn write_all(
+    dir: &Path,
+    run: &HybridRun,
+    evaluation: Option<&MapEvaluation>,
+    report_html: &str,
+) -> Result<()> {
+    write_map(&dir.join("map_2d.yaml"), &run.map_2d)?;
+    write_png(&dir.join("map_2d.png"), &run.map_2d)?;
+    write_map(&dir.join("map_hybrid.yaml"), &run.map_hybrid)?;
+    write_png(&dir.join("map_hybrid.png"), &run.map_hybrid)?;
+    let poses: Vec<StampedPose> = run
+        .slam
+        .trajectory
+        .iter()
+        .map(|(t, p)| StampedPose::from_planar(*t, *p))
+        .collect();
+    write_tum(&dir.join("trajectory.tum"), &poses)?;
+    for s in &run.stops {
+        write_json(
+            &dir.join(format!("planes/stop_{:04}.json", s.index)),
+            &PlanesJson::of(&s.planes),
+        )?;
+    }
+    write_json(
+        &dir.join("planes/merged.json"),
+        &PlanesJson::of(&run.merged_planes),
+    )?;
+    write_rooms_png(&dir.join("rooms.png"), &run.segmentation)?;
+    write_json(&dir.join("topology.json"), &hybrid_topology_json(run))?;
+    write_json(
+        &dir.join("topology_2d.json"),
+        &topology_json(&run.map_2d, &run.topology_2d, None),
+    )?;
+    if let Some(e) = evaluation {
+        write_json(&dir.join("evaluation.json"), e)?;
+    }
+    write_atomically(&dir.join("report.html"), |w| {
+        w.write_all(report_html.as_bytes())
+    })?;
+    Ok(())
+}

@@ -1,0 +1,65 @@
+//! The rooms and doors of a simulated world's truth (`truth/world.json`), for scoring
+//! topological maps.
+
+use crate::planes_truth::room_rectangle;
+use crate::world_json::WorldTruth;
+use hybridmap_eval::{FoundDoor, FoundRoom, TrueDoor, TrueRoom};
+use hybridmap_geometry::{Point2, Polygon2};
+use hybridmap_topology::graph::TopologicalMap;
+
+/// The true rooms, each outlined by its free rectangle (between the faces of its walls) when
+/// it has one, else by its polygon; and the true doors.
+pub fn true_topology(world: &WorldTruth) -> (Vec<TrueRoom>, Vec<TrueDoor>) {
+    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
+    let rooms = world
+        .rooms
+        .iter()
+        .map(|r| TrueRoom {
+            id: r.id,
+            name: r.name.clone(),
+            polygon: match room_rectangle(world, r.id) {
+                Some(rect) => rectangle_polygon(rect.center, rect.yaw, rect.width, rect.depth),
+                None => Polygon2::new(r.polygon.iter().map(|&p| point(p)).collect()),
+            },
+        })
+        .collect();
+    let doors = world
+        .doors
+        .iter()
+        .map(|d| TrueDoor {
+            id: d.id,
+            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
+            rooms: d.rooms,
+        })
+        .collect();
+    (rooms, doors)
+}
+
+/// The rooms (by their rectangles) and doors of a topological map, for scoring.
+pub fn found_topology(topology: &TopologicalMap) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
+    let rooms = topology
+        .rooms
+        .iter()
+        .map(|r| FoundRoom {
+            id: r.id,
+            rectangle: r.rectangle.polygon(),
+        })
+        .collect();
+    let doors = topology
+        .doors
+        .iter()
+        .map(|d| FoundDoor {
+            centre: d.segment.midpoint(),
+            rooms: d.rooms,
+        })
+        .collect();
+    (rooms, doors)
+}
+
+/// The corners of a rectangle, counter-clockwise.
+pub fn rectangle_polygon(center: [f64; 2], yaw: f64, width: f64, depth: f64) -> Polygon2 {
+    let c = Point2::new(center[0], center[1]);
+    let u = hybridmap_geometry::Vector2::new(yaw.cos(), yaw.sin()) * (0.5 * width);
+    let v = hybridmap_geometry::Vector2::new(-yaw.sin(), yaw.cos()) * (0.5 * depth);
+    Polygon2::new(vec![c - u - v, c + u - v, c + u + v, c - u + v])
+}
