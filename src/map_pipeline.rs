@@ -23,7 +23,7 @@ use hybridmap_fusion::{
     GridFrame, HybridConfig, HybridGrid, Place, RefineConfig, StopCloud, hybrid_grid, places,
     pose_at, refine_rectangles,
 };
-use hybridmap_geometry::{Point2, Point3, Pose2, Progress, Vector3};
+use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2, Progress, Vector3, convex_hull};
 use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use hybridmap_sim::SimConfig;
 use hybridmap_slam::{SlamConfig, SlamResult, run_slam};
@@ -35,7 +35,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Every setting of the pipeline, by stage.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapConfig {
     /// Grid SLAM.
@@ -50,6 +50,23 @@ pub struct MapConfig {
     pub topology: TopologyConfig,
     /// Rectangles refined by the 3D walls.
     pub refine: RefineConfig,
+    /// Wall candidates this long or longer mark wall cells (shorter ones are furniture
+    /// faces), metres.
+    pub hybrid_wall_min_length_m: f64,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        MapConfig {
+            slam: SlamConfig::default(),
+            planes: PlanesConfig::default(),
+            walls: WallConfig::default(),
+            hybrid: HybridConfig::default(),
+            topology: TopologyConfig::default(),
+            refine: RefineConfig::default(),
+            hybrid_wall_min_length_m: 1.0,
+        }
+    }
 }
 
 /// One scan stop, placed and with its planes.
@@ -204,19 +221,21 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
         resolution_m: map_2d.resolution_m,
         origin: map_2d.origin,
     };
+    // Wall cells come from the points of walls, and of wall candidates long enough to be
+    // walls rather than the faces of furniture.
     let on_wall: Vec<Vec<bool>> = stops
         .iter()
         .map(|s| {
+            let mut wall_plane = vec![false; s.planes.planes.len()];
+            for v in wall_views.iter().filter(|v| v.stop == s.index) {
+                if !v.candidate || v.segment.length() >= cfg.hybrid_wall_min_length_m {
+                    wall_plane[v.plane] = true;
+                }
+            }
             s.planes
                 .point_planes
                 .iter()
-                .map(|&p| {
-                    p >= 0
-                        && matches!(
-                            s.planes.planes[p as usize].label,
-                            PlaneLabel::Wall | PlaneLabel::WallCandidate
-                        )
-                })
+                .map(|&p| p >= 0 && wall_plane[p as usize])
                 .collect()
         })
         .collect();
@@ -230,7 +249,22 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
             on_wall,
         })
         .collect();
-    let hybrid = hybrid_grid(frame, &map_2d.cells, &clouds, &cfg.hybrid);
+    let floor = merged_planes.floor_height_m.unwrap_or(0.0);
+    let footprints: Vec<Polygon2> = merged_planes
+        .planes
+        .iter()
+        .filter(|p| {
+            let height = p.centroid.z - floor;
+            matches!(p.label, PlaneLabel::Table | PlaneLabel::Shelf)
+                && height >= cfg.hybrid.band_m[0]
+                && height < cfg.hybrid.band_m[1]
+        })
+        .map(|p| {
+            let flat: Vec<Point2> = p.hull.iter().map(|v| Point2::new(v.x, v.y)).collect();
+            Polygon2::new(convex_hull(&flat))
+        })
+        .collect();
+    let hybrid = hybrid_grid(frame, &map_2d.cells, &clouds, &footprints, &cfg.hybrid);
     let map_hybrid = OccupancyMap {
         cells: hybrid.cells.clone(),
         ..map_2d.clone()
@@ -239,8 +273,17 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
 
     // 6. Rooms and doors: 2D alone, and hybrid with refined rectangles.
     let (topology_2d, segmentation_2d) = topological_map(&free_space_of(&map_2d), &cfg.topology);
+    // Rooms are bounded by walls, not furniture: they are found on the planar grid with
+    // the 3D wall cells added; the hybrid grid's furniture only checks that a rectangle
+    // side pushed out to a wall crosses furniture, not free space.
+    let mut structure = map_2d.clone();
+    for (cell, &wall) in structure.cells.iter_mut().zip(&hybrid.wall) {
+        if wall {
+            *cell = 100;
+        }
+    }
+    let (mut topology, segmentation) = topological_map(&free_space_of(&structure), &cfg.topology);
     let hybrid_space = free_space_of(&map_hybrid);
-    let (mut topology, segmentation) = topological_map(&hybrid_space, &cfg.topology);
     let mut rectangles: Vec<_> = topology.rooms.iter().map(|r| r.rectangle).collect();
     let pushes = refine_rectangles(&mut rectangles, &walls, &hybrid_space, &cfg.refine).len();
     for (room, r) in topology.rooms.iter_mut().zip(rectangles) {
@@ -249,7 +292,6 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
     lap("rooms and doors", &mut stage_s);
 
     // 7. Places.
-    let floor = merged_planes.floor_height_m.unwrap_or(0.0);
     let room_of = |p: Point2| room_near(&segmentation, &frame, p, 1.0);
     let places = places(&merged_planes, floor, room_of);
     lap("places", &mut stage_s);

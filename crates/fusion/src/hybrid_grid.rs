@@ -8,7 +8,7 @@
 //! crosses its top), a person who walked past one stop is rejected, because the other stops'
 //! rays went through where they stood.
 
-use hybridmap_geometry::{Point2, Point3, Pose2};
+use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +88,9 @@ pub struct HybridConfig {
     /// Wall points up to this height above the floor mark wall cells (below door lintels,
     /// so that doorways stay open), metres.
     pub wall_top_m: f64,
+    /// Free pockets smaller than this that the 3D obstacles cut off (the knee space under
+    /// a desk) are closed, square metres.
+    pub max_pocket_m2: f64,
 }
 
 impl Default for HybridConfig {
@@ -99,6 +102,7 @@ impl Default for HybridConfig {
             min_passes: 2,
             ray_stride: 3,
             wall_top_m: 1.8,
+            max_pocket_m2: 1.0,
         }
     }
 }
@@ -128,11 +132,13 @@ struct StopEvidence {
 }
 
 /// Builds the hybrid grid on the planar grid `cells` (ROS occupancy, `frame`'s geometry)
-/// from the stops' clouds; see the [module docs](self).
+/// from the stops' clouds and the `footprints` of horizontal surfaces in the band (table
+/// tops, shelves: their sampled points alone leave gaps); see the [module docs](self).
 pub fn hybrid_grid(
     frame: GridFrame,
     cells: &[i8],
     stops: &[StopCloud],
+    footprints: &[Polygon2],
     config: &HybridConfig,
 ) -> HybridGrid {
     let n = frame.width * frame.height;
@@ -174,13 +180,123 @@ pub fn hybrid_grid(
             hybrid.wall[i] = true;
         }
         if hit || hybrid.wall[i] {
-            if hybrid.cells[i] != 100 {
-                hybrid.added[i] = true;
-            }
-            hybrid.cells[i] = 100;
+            hybrid.occupy(i);
         }
     }
+    for f in footprints {
+        for i in cells_inside(&frame, f) {
+            hybrid.occupy(i);
+        }
+    }
+    hybrid.close_pockets(config.max_pocket_m2);
     hybrid
+}
+
+impl HybridGrid {
+    fn occupy(&mut self, i: usize) {
+        if self.cells[i] != 100 {
+            self.added[i] = true;
+        }
+        self.cells[i] = 100;
+        self.rejected[i] = false;
+    }
+
+    /// Occupies the free 4-connected pockets smaller than `max_area_m2` that touch a cell
+    /// the 3D samples added: space the robot cannot enter, cut off by furniture.
+    fn close_pockets(&mut self, max_area_m2: f64) {
+        let (w, h) = (self.frame.width, self.frame.height);
+        let max_cells =
+            (max_area_m2 / (self.frame.resolution_m * self.frame.resolution_m)) as usize;
+        let free = |c: i8| (0..65).contains(&c);
+        let mut seen = vec![false; w * h];
+        let mut component = Vec::new();
+        let mut stack = Vec::new();
+        for start in 0..w * h {
+            if seen[start] || !free(self.cells[start]) {
+                continue;
+            }
+            component.clear();
+            stack.push(start);
+            seen[start] = true;
+            let mut touches_added = false;
+            let mut small = true;
+            while let Some(i) = stack.pop() {
+                if small {
+                    component.push(i);
+                    small = component.len() <= max_cells;
+                }
+                let (c, r) = (i % w, i / w);
+                let neighbours = [
+                    (c > 0).then(|| i - 1),
+                    (c + 1 < w).then(|| i + 1),
+                    (r > 0).then(|| i - w),
+                    (r + 1 < h).then(|| i + w),
+                ];
+                for j in neighbours.into_iter().flatten() {
+                    if self.added[j] {
+                        touches_added = true;
+                    }
+                    if !seen[j] && free(self.cells[j]) {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            if small && touches_added {
+                for &i in &component {
+                    self.occupy(i);
+                }
+            }
+        }
+    }
+}
+
+/// The cells of `frame` whose centres lie inside `polygon`.
+fn cells_inside(frame: &GridFrame, polygon: &Polygon2) -> Vec<usize> {
+    let Some((lo, hi)) = polygon.bounds() else {
+        return Vec::new();
+    };
+    // Scan the grid-aligned box of the polygon's corners in grid coordinates.
+    let corners = [
+        frame.to_grid(lo),
+        frame.to_grid(hi),
+        frame.to_grid(Point2::new(lo.x, hi.y)),
+        frame.to_grid(Point2::new(hi.x, lo.y)),
+    ];
+    let c0 = corners
+        .iter()
+        .map(|c| c.0)
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as usize;
+    let c1 = corners
+        .iter()
+        .map(|c| c.0)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .max(0.0) as usize;
+    let r0 = corners
+        .iter()
+        .map(|c| c.1)
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as usize;
+    let r1 = corners
+        .iter()
+        .map(|c| c.1)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .max(0.0) as usize;
+    let mut out = Vec::new();
+    for r in r0..=r1.min(frame.height.saturating_sub(1)) {
+        for c in c0..=c1.min(frame.width.saturating_sub(1)) {
+            let i = r * frame.width + c;
+            if polygon.contains(&frame.cell_center(i)) {
+                out.push(i);
+            }
+        }
+    }
+    out
 }
 
 fn stop_evidence(
@@ -353,7 +469,7 @@ mod tests {
             floor_z_m: 0.0,
             on_wall: &[],
         };
-        let g = hybrid_grid(frame, &base, &[a, b], &HybridConfig::default());
+        let g = hybrid_grid(frame, &base, &[a, b], &[], &HybridConfig::default());
         let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
         let i = at(1.32, 0.32);
         assert!(
@@ -369,8 +485,32 @@ mod tests {
         );
         assert_eq!(g.cells[at(-1.58, 0.12)], 0);
         // Without the second stop nothing contradicts the person.
-        let g = hybrid_grid(frame, &base, &[a], &HybridConfig::default());
+        let g = hybrid_grid(frame, &base, &[a], &[], &HybridConfig::default());
         assert!(g.added[at(-1.58, 0.12)]);
+    }
+
+    #[test]
+    fn footprints_fill_and_cut_off_pockets_close() {
+        let frame = frame();
+        let base = vec![0i8; frame.width * frame.height];
+        // A U of table footprints around a 0.3 x 0.3 m pocket, open on nothing but itself.
+        let footprints = [
+            Polygon2::rectangle(0.0, 0.0, 1.0, 0.3),
+            Polygon2::rectangle(0.0, 0.6, 1.0, 0.9),
+            Polygon2::rectangle(0.0, 0.3, 0.3, 0.6),
+            Polygon2::rectangle(0.6, 0.3, 1.0, 0.6),
+        ];
+        let g = hybrid_grid(frame, &base, &[], &footprints, &HybridConfig::default());
+        let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
+        assert!(g.added[at(0.5, 0.1)] && g.cells[at(0.5, 0.1)] == 100);
+        assert!(g.added[at(0.45, 0.45)], "the pocket is closed");
+        assert_eq!(g.cells[at(2.0, 2.0)], 0, "the room stays free");
+        let open = HybridConfig {
+            max_pocket_m2: 0.0,
+            ..HybridConfig::default()
+        };
+        let g = hybrid_grid(frame, &base, &[], &footprints, &open);
+        assert_eq!(g.cells[at(0.45, 0.45)], 0);
     }
 
     #[test]
@@ -389,7 +529,7 @@ mod tests {
             floor_z_m: 0.0,
             on_wall: &on_wall,
         };
-        let g = hybrid_grid(frame, &base, &[stop], &HybridConfig::default());
+        let g = hybrid_grid(frame, &base, &[stop], &[], &HybridConfig::default());
         let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
         assert!(g.wall[at(-1.0, 2.0)] && g.cells[at(-1.0, 2.0)] == 100);
         assert!(
