@@ -23,6 +23,14 @@ pub fn read_input_map(path: &Path, resolution_m: Option<f64>) -> Result<Occupanc
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
+    if let Some(r) = resolution_m
+        && !(r.is_finite() && r > 0.0)
+    {
+        anyhow::bail!(
+            "{}: resolution {r} is not a positive length",
+            path.display()
+        );
+    }
     if ext == "yaml" || ext == "yml" {
         let mut map = read_map(path)?;
         if let Some(r) = resolution_m {
@@ -31,12 +39,6 @@ pub fn read_input_map(path: &Path, resolution_m: Option<f64>) -> Result<Occupanc
         return Ok(map);
     }
     let resolution_m = resolution_m.unwrap_or(0.05);
-    if !(resolution_m.is_finite() && resolution_m > 0.0) {
-        anyhow::bail!(
-            "{}: resolution {resolution_m} is not a positive length",
-            path.display()
-        );
-    }
     let (w, h, pixels) = read_grayscale(path)?;
     Ok(OccupancyMap::from_floor_plan(w, h, &pixels, resolution_m))
 }

@@ -673,8 +673,6 @@ fn an_unknown_config_field_fails_naming_the_file_and_field() {
 }
 
 #[test]
-#[ignore = "product bug: a YAML map's --resolution override is not validated; the run writes \
-            rooms.png and topology.json, then fails on topology.svg without naming a file"]
 fn a_bad_resolution_override_of_a_yaml_fails_before_writing() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let plan = Plan::new();

@@ -123,6 +123,14 @@ pub fn run(args: &Args) -> Result<()> {
             door_tolerance,
             json,
         } => {
+            for (name, v) in [
+                ("--resolution", *resolution),
+                ("--door-tolerance", *door_tolerance),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    anyhow::bail!("{name} {v} is not a positive length");
+                }
+            }
             let e = evaluate_rooms(rooms, truth, map.as_deref(), *resolution, *door_tolerance)?;
             if *json {
                 println!("{}", serde_json::to_string_pretty(&e)?);

@@ -42,15 +42,14 @@ pub fn run(args: &Args) -> Result<()> {
     let (topo, segmentation) = topological_map(&space, &cfg);
     let seconds = started.elapsed().as_secs_f64();
 
+    // Everything that can fail before the first file is written; each file is atomic.
+    let json = serde_json::to_string_pretty(&topology_json(&map, &topo, None))? + "\n";
+    let svg = topology_svg(&map, &topo)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     write_rooms_png(&args.out.join("rooms.png"), &segmentation)?;
-    let json = topology_json(&map, &topo, None);
-    write_text(
-        &args.out.join("topology.json"),
-        &(serde_json::to_string_pretty(&json)? + "\n"),
-    )?;
-    write_text(&args.out.join("topology.svg"), &topology_svg(&map, &topo)?)?;
+    write_text(&args.out.join("topology.json"), &json)?;
+    write_text(&args.out.join("topology.svg"), &svg)?;
     println!(
         "map          {} x {} cells of {} m",
         map.width, map.height, map.resolution_m

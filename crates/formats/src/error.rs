@@ -47,14 +47,14 @@ pub enum FormatError {
         /// What was wrong.
         message: String,
     },
-    /// The operating system failed to read or write the file.
-    #[error("{}: {source}", .path.display())]
+    /// The operating system failed to read or write the file. The cause is part of the
+    /// message (and not also chained as a source, which would print it twice).
+    #[error("{}: {cause}", .path.display())]
     Io {
         /// The file concerned.
         path: PathBuf,
         /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 }
 
@@ -82,7 +82,7 @@ impl FormatError {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
         FormatError::Io {
             path: path.to_path_buf(),
-            source,
+            cause: source,
         }
     }
 
@@ -105,7 +105,7 @@ impl FormatError {
     pub fn message(&self) -> String {
         match self {
             FormatError::Invalid { message, .. } => message.clone(),
-            FormatError::Io { source, .. } => source.to_string(),
+            FormatError::Io { cause, .. } => cause.to_string(),
         }
     }
 }
