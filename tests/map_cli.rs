@@ -1,0 +1,264 @@
+//! `hybridmap map` end to end on a small simulated world: two rooms, a door, sideboards
+//! hiding a wall from the planar scanners, a table; and its failures on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const WORLD: &str = r#"
+name = "two_rooms"
+wall_thickness_m = 0.12
+ceiling_z_m = 2.6
+start = [1.5, 2.0, 0]
+[[rooms]]
+name = "a"
+polygon = [[0, 0], [5, 0], [5, 4], [0, 4]]
+scan_stops = [[2.5, 2.2]]
+[[rooms]]
+name = "b"
+polygon = [[5, 0], [10, 0], [10, 4], [5, 4]]
+scan_stops = [[7.5, 2.0]]
+[[walls]]
+from = [0, 0]
+to = [10, 0]
+[[walls]]
+from = [10, 0]
+to = [10, 4]
+[[walls]]
+from = [10, 4]
+to = [0, 4]
+[[walls]]
+from = [0, 4]
+to = [0, 0]
+[[walls]]
+from = [5, 0]
+to = [5, 4]
+[[doors]]
+center = [5.0, 2.0]
+width_m = 1.0
+[[furniture]]
+kind = "table"
+at = [2.5, 3.0]
+[[furniture]]
+kind = "sideboard"
+at = [5.9, 0.35]
+yaw_deg = 180
+[[furniture]]
+kind = "sideboard"
+at = [7.5, 0.35]
+yaw_deg = 180
+[[furniture]]
+kind = "sideboard"
+at = [9.1, 0.35]
+yaw_deg = 180
+"#;
+
+/// Few particles: the test suite runs in debug builds.
+const CONFIG: &str = "[slam]\nparticles = 6\n";
+
+fn hybridmap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn simulated_run(dir: &Path) -> PathBuf {
+    let world = dir.join("world.toml");
+    std::fs::write(&world, WORLD).expect("write world");
+    let run = dir.join("run");
+    let o = hybridmap(&["simulate", "--world", s(&world), "--out", s(&run)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(dir.join("map.toml"), CONFIG).expect("write config");
+    run
+}
+
+fn map(run: &Path, out: &Path, extra: &[&str]) -> Output {
+    let config = run.parent().expect("parent").join("map.toml");
+    let mut args = vec!["map", s(run), "--out", s(out), "--config", s(&config)];
+    args.extend_from_slice(extra);
+    hybridmap(&args)
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("read")).expect("json")
+}
+
+#[test]
+fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let run = simulated_run(tmp.path());
+    let out = tmp.path().join("map");
+    let o = map(&run, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for file in [
+        "map_2d.pgm",
+        "map_2d.yaml",
+        "map_2d.png",
+        "map_hybrid.pgm",
+        "map_hybrid.yaml",
+        "map_hybrid.png",
+        "trajectory.tum",
+        "planes/stop_0000.json",
+        "planes/stop_0001.json",
+        "planes/merged.json",
+        "rooms.png",
+        "topology.json",
+        "topology_2d.json",
+        "evaluation.json",
+        "report.html",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
+        .expect("list")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "staging left behind");
+
+    let e = json(&out.join("evaluation.json"));
+    assert!(e["pose"]["ate_rmse_m"].as_f64().expect("ate") < 0.05);
+    let t = &e["topology"];
+    assert_eq!(t["rooms_found"], 2, "{t}");
+    assert_eq!(t["doors_found"], 1, "{t}");
+    assert_eq!(t["extra_rooms"], 0, "{t}");
+    // The sideboards hide room b's south wall from the planar scanners: the hybrid
+    // rectangle reaches the wall, the planar one stops at the sideboards.
+    let iou = |t: &serde_json::Value, name: &str| {
+        t["rooms"]
+            .as_array()
+            .expect("rooms")
+            .iter()
+            .find(|r| r["name"] == name)
+            .and_then(|r| r["iou"].as_f64())
+            .expect("room b")
+    };
+    let (hybrid_b, planar_b) = (iou(t, "b"), iou(&e["topology_2d"], "b"));
+    assert!(hybrid_b >= 0.9, "hybrid IoU {hybrid_b}");
+    assert!(hybrid_b > planar_b + 0.03, "{hybrid_b} vs 2D {planar_b}");
+    let walls = e["walls"]["recall"].as_f64().expect("recall");
+    let walls_2d = e["walls_2d"]["recall"].as_f64().expect("recall");
+    assert!(
+        walls >= 0.95 && walls > walls_2d + 0.03,
+        "{walls} vs {walls_2d}"
+    );
+    assert!(e["tables"]["found"].as_u64().expect("tables") >= 1);
+    assert!(e["tables"]["max_height_error_m"].as_f64().expect("error") <= 0.03);
+
+    let topology = json(&out.join("topology.json"));
+    let places: Vec<&serde_json::Value> = topology["rooms"]
+        .as_array()
+        .expect("rooms")
+        .iter()
+        .flat_map(|r| r["places"].as_array().expect("places"))
+        .collect();
+    assert!(
+        places
+            .iter()
+            .any(|p| p["kind"] == "table_top"
+                && p["outline"].as_array().is_some_and(|o| o.len() >= 3)),
+        "{places:?}"
+    );
+    assert!(!topology["walls_3d"].as_array().expect("walls").is_empty());
+
+    // One self-contained page: images inline, no script, nothing fetched.
+    let html = std::fs::read_to_string(out.join("report.html")).expect("report");
+    assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
+    assert!(html.contains("data:image/png;base64,"));
+    assert!(!html.contains("<script"));
+    for fetch in ["src=\"http", "href=\"http", "url(http", "<link"] {
+        assert!(
+            !html.contains(fetch),
+            "the report fetches something: {fetch}"
+        );
+    }
+    assert!(html.contains("2D alone") && html.contains("hybrid"));
+    screenshot_if_chromium(&out.join("report.html"), tmp.path());
+
+    // Same run, same seed: the same maps and graph.
+    let again = tmp.path().join("again");
+    let o = map(&run, &again, &[]);
+    assert!(o.status.success());
+    for file in ["topology.json", "map_hybrid.pgm", "rooms.png"] {
+        assert_eq!(
+            std::fs::read(out.join(file)).expect("first"),
+            std::fs::read(again.join(file)).expect("second"),
+            "{file} differs between runs"
+        );
+    }
+    // An existing output folder is kept unless --force.
+    let o = map(&run, &out, &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert!(out.join("report.html").is_file());
+}
+
+/// Renders the report with headless Chromium where one is installed.
+fn screenshot_if_chromium(report: &Path, dir: &Path) {
+    let Some(browser) = ["chromium", "chromium-browser", "google-chrome"]
+        .into_iter()
+        .find(|b| {
+            Command::new(b)
+                .arg("--version")
+                .output()
+                .is_ok_and(|o| o.status.success())
+        })
+    else {
+        eprintln!("no chromium: the report's rendering is not checked");
+        return;
+    };
+    let shot = dir.join("report.png");
+    let o = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            &format!("--screenshot={}", shot.display()),
+            "--window-size=1280,2000",
+            &format!("file://{}", report.display()),
+        ])
+        .output()
+        .expect("chromium runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(&shot).is_ok_and(|m| m.len() > 10_000));
+}
+
+#[test]
+fn bad_runs_fail_naming_what_is_wrong() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::write(tmp.path().join("map.toml"), CONFIG).expect("config");
+    let out = tmp.path().join("out");
+    // Not a run directory.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).expect("mkdir");
+    let o = map(&empty, &out, &[]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("empty") && err.contains("log.clf"), "{err}");
+    assert!(!err.contains("panicked"));
+    // A run whose sweep index is corrupt.
+    let run = simulated_run(tmp.path());
+    std::fs::write(run.join("sweeps.json"), "{ \"stops\": [ oops").expect("corrupt");
+    let o = map(&run, &out, &[]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("sweeps.json") && err.contains("line 1"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+    assert!(!out.exists(), "nothing is written on failure");
+    // An unknown setting.
+    std::fs::write(tmp.path().join("map.toml"), "[slam]\nparticels = 3\n").expect("config");
+    let o = map(&run, &out, &[]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("map.toml") && err.contains("particels"),
+        "{err}"
+    );
+}
