@@ -27,7 +27,7 @@ use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2, Progress, Vector3, con
 use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use hybridmap_sim::SimConfig;
 use hybridmap_slam::{SlamConfig, SlamResult, run_slam};
-use hybridmap_topology::graph::{TopologicalMap, TopologyConfig, topological_map};
+use hybridmap_topology::graph::{TopologicalMap, TopologyConfig, retain_rooms, topological_map};
 use hybridmap_topology::room_segmentation::RoomSegmentation;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -272,7 +272,14 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
     lap("hybrid grid", &mut stage_s);
 
     // 6. Rooms and doors: 2D alone, and hybrid with refined rectangles.
-    let (topology_2d, segmentation_2d) = topological_map(&free_space_of(&map_2d), &cfg.topology);
+    let (mut topology_2d, mut segmentation_2d) =
+        topological_map(&free_space_of(&map_2d), &cfg.topology);
+    drop_unreached_rooms(
+        &mut topology_2d,
+        &mut segmentation_2d,
+        &frame,
+        &slam.trajectory,
+    );
     // Rooms are bounded by walls, not furniture: they are found on the planar grid with
     // the 3D wall cells added; the hybrid grid's furniture only checks that a rectangle
     // side pushed out to a wall crosses furniture, not free space.
@@ -282,7 +289,9 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
             *cell = 100;
         }
     }
-    let (mut topology, segmentation) = topological_map(&free_space_of(&structure), &cfg.topology);
+    let (mut topology, mut segmentation) =
+        topological_map(&free_space_of(&structure), &cfg.topology);
+    drop_unreached_rooms(&mut topology, &mut segmentation, &frame, &slam.trajectory);
     let hybrid_space = free_space_of(&map_hybrid);
     let mut rectangles: Vec<_> = topology.rooms.iter().map(|r| r.rectangle).collect();
     let pushes = refine_rectangles(&mut rectangles, &walls, &hybrid_space, &cfg.refine).len();
@@ -314,6 +323,29 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
         places,
         stage_s,
     })
+}
+
+/// Drops the rooms with no door that the robot never entered: free space it could not
+/// reach, such as the inside of an open shelf.
+fn drop_unreached_rooms(
+    topology: &mut TopologicalMap,
+    segmentation: &mut RoomSegmentation,
+    frame: &GridFrame,
+    trajectory: &[(f64, Pose2)],
+) {
+    let mut visited = vec![false; topology.rooms.len() + 1];
+    for (_, pose) in trajectory {
+        if let Some(i) = frame.index_of(Point2::new(pose.x, pose.y)) {
+            let label = segmentation.labels[i] as usize;
+            if label < visited.len() {
+                visited[label] = true;
+            }
+        }
+    }
+    let doors: Vec<[u32; 2]> = topology.doors.iter().map(|d| d.rooms).collect();
+    retain_rooms(topology, segmentation, |r| {
+        visited[r.id as usize] || doors.iter().any(|d| d.contains(&r.id))
+    });
 }
 
 /// The room of the labelled cell nearest to `p` within `radius_m` (a table stands on

@@ -110,3 +110,93 @@ pub fn graph_of(
         .collect();
     TopologicalMap { rooms, doors }
 }
+
+/// Keeps the rooms for which `keep` holds, in both the graph and its segmentation (whose
+/// dropped rooms' cells become 0), renumbering the rest from 1 in order and dropping the
+/// doors of dropped rooms.
+pub fn retain_rooms(
+    map: &mut TopologicalMap,
+    segmentation: &mut RoomSegmentation,
+    keep: impl Fn(&Room) -> bool,
+) {
+    let mut new_id = vec![0u32; map.rooms.len() + 1];
+    let mut next = 0;
+    for r in &map.rooms {
+        if keep(r) {
+            next += 1;
+            new_id[r.id as usize] = next;
+        }
+    }
+    let renumber = |id: u32| new_id.get(id as usize).copied().unwrap_or(0);
+    map.rooms.retain(|r| renumber(r.id) != 0);
+    for r in &mut map.rooms {
+        r.id = renumber(r.id);
+    }
+    let both = |rooms: [u32; 2]| {
+        let (a, b) = (renumber(rooms[0]), renumber(rooms[1]));
+        (a != 0 && b != 0).then(|| [a.min(b), a.max(b)])
+    };
+    map.doors.retain(|d| both(d.rooms).is_some());
+    for (k, d) in map.doors.iter_mut().enumerate() {
+        d.id = k;
+        d.rooms = both(d.rooms).unwrap_or(d.rooms);
+    }
+    for l in &mut segmentation.labels {
+        *l = renumber(*l);
+    }
+    segmentation.rooms.retain(|r| renumber(r.id) != 0);
+    for r in &mut segmentation.rooms {
+        r.id = renumber(r.id);
+    }
+    segmentation.doors.retain(|d| both(d.rooms).is_some());
+    for d in &mut segmentation.doors {
+        d.rooms = both(d.rooms).unwrap_or(d.rooms);
+    }
+}
+
+#[cfg(test)]
+mod retain_tests {
+    use super::*;
+    use crate::free_space::FreeSpace;
+    use hybridmap_geometry::Pose2;
+
+    #[test]
+    fn dropping_a_room_renumbers_the_rest_and_their_doors() {
+        // Three rooms in a row joined by doors, 0.1 m cells: 1 | 2 | 3.
+        let (w, h) = (62, 20);
+        let cells: Vec<i8> = (0..w * h)
+            .map(|i| {
+                let (c, r) = (i % w, i / w);
+                let wall = (c == 20 || c == 41) && !(6..14).contains(&r);
+                if wall || c == 0 || c == w - 1 || r == 0 || r == h - 1 {
+                    100
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let space = FreeSpace::from_occupancy(w, h, 0.1, Pose2::IDENTITY, &cells);
+        let (mut map, mut seg) = topological_map(&space, &TopologyConfig::default());
+        assert_eq!((map.rooms.len(), map.doors.len()), (3, 2), "{map:?}");
+        let middle = map
+            .rooms
+            .iter()
+            .find(|r| (r.centroid.x - 3.1).abs() < 0.5)
+            .map(|r| r.id)
+            .expect("the middle room");
+        retain_rooms(&mut map, &mut seg, |r| r.id != middle);
+        assert_eq!(map.rooms.len(), 2);
+        assert!(map.doors.is_empty() && seg.doors.is_empty());
+        let ids: Vec<u32> = map.rooms.iter().map(|r| r.id).collect();
+        assert_eq!(ids, vec![1, 2]);
+        let mut labels: Vec<u32> = seg.labels.clone();
+        labels.sort_unstable();
+        labels.dedup();
+        assert_eq!(labels, vec![0, 1, 2]);
+        assert_eq!(
+            seg.labels[10 * w + 31],
+            0,
+            "the middle room's cells are no room"
+        );
+    }
+}

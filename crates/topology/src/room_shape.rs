@@ -86,6 +86,10 @@ pub struct ShapeConfig {
     pub min_rectangularity: f64,
     /// Douglas-Peucker tolerance of the outline polygon, in cells.
     pub outline_tolerance_cells: f64,
+    /// A side of the rectangle lies at the outermost line of cells across it that holds
+    /// at least this fraction of the fullest such line: doorway recesses and other notches
+    /// narrower than that stay outside (0 keeps the least-area rectangle around all cells).
+    pub min_side_fill: f64,
 }
 
 impl Default for ShapeConfig {
@@ -93,6 +97,7 @@ impl Default for ShapeConfig {
         ShapeConfig {
             min_rectangularity: 0.85,
             outline_tolerance_cells: 1.5,
+            min_side_fill: 0.3,
         }
     }
 }
@@ -173,6 +178,7 @@ pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> V
         } else {
             0.0
         };
+        let rectangle = tightened(&rectangle, space, cells, config.min_side_fill);
         shapes.push(RoomShape {
             id: id as u32,
             outline,
@@ -184,6 +190,56 @@ pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> V
         });
     }
     shapes
+}
+
+/// `rectangle` (around `cells`) with each side moved in to the outermost line of cells
+/// parallel to it that holds at least `min_fill` of the fullest line (see
+/// [`ShapeConfig::min_side_fill`]).
+fn tightened(
+    rectangle: &RoomRectangle,
+    space: &FreeSpace,
+    cells: &[usize],
+    min_fill: f64,
+) -> RoomRectangle {
+    if min_fill <= 0.0 || cells.is_empty() {
+        return *rectangle;
+    }
+    let res = space.resolution_m;
+    let u = Vector2::new(rectangle.yaw.cos(), rectangle.yaw.sin());
+    let v = Vector2::new(-u.y, u.x);
+    let (half_w, half_d) = (0.5 * rectangle.width, 0.5 * rectangle.depth);
+    let (nu, nv) = (
+        (rectangle.width / res).ceil() as usize + 1,
+        (rectangle.depth / res).ceil() as usize + 1,
+    );
+    let mut along_u = vec![0usize; nu];
+    let mut along_v = vec![0usize; nv];
+    for &i in cells {
+        let d = space.cell_center(i) - rectangle.center;
+        let a = (((d.dot(&u) + half_w) / res).floor().max(0.0) as usize).min(nu - 1);
+        let b = (((d.dot(&v) + half_d) / res).floor().max(0.0) as usize).min(nv - 1);
+        along_u[a] += 1;
+        along_v[b] += 1;
+    }
+    // The first and last bins holding at least `min_fill` of the fullest, as offsets of
+    // their outer edges from the rectangle's low side.
+    let span = |bins: &[usize]| -> Option<(f64, f64)> {
+        let full = *bins.iter().max()? as f64;
+        let first = bins.iter().position(|&c| c as f64 >= min_fill * full)?;
+        let last = bins.iter().rposition(|&c| c as f64 >= min_fill * full)?;
+        Some((first as f64 * res, (last + 1) as f64 * res))
+    };
+    let (Some((u0, u1)), Some((v0, v1))) = (span(&along_u), span(&along_v)) else {
+        return *rectangle;
+    };
+    let (u0, u1) = (u0.max(0.0), u1.min(rectangle.width));
+    let (v0, v1) = (v0.max(0.0), v1.min(rectangle.depth));
+    RoomRectangle {
+        center: rectangle.center + u * (0.5 * (u0 + u1) - half_w) + v * (0.5 * (v0 + v1) - half_d),
+        yaw: rectangle.yaw,
+        width: u1 - u0,
+        depth: v1 - v0,
+    }
 }
 
 /// The outer boundary of a 4-connected set of cells (row-major indices in scan order, in a

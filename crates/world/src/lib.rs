@@ -23,12 +23,13 @@ pub use extrude::{FloorPlan, world_from_floor_plan};
 pub use surface::{Surface, SurfaceLabel};
 
 /// The names of the worlds compiled into the binary.
-pub const EMBEDDED_WORLDS: &[&str] = &["office"];
+pub const EMBEDDED_WORLDS: &[&str] = &["office", "lab_floor"];
 
 /// The TOML text of an embedded world, by name.
 pub fn embedded_world(name: &str) -> Option<&'static str> {
     match name {
         "office" => Some(include_str!("../worlds/office.toml")),
+        "lab_floor" => Some(include_str!("../worlds/lab_floor.toml")),
         _ => None,
     }
 }
