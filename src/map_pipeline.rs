@@ -130,6 +130,15 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
         clock = Instant::now();
     };
 
+    let index_path = run.join("sweeps.json");
+    let index: SweepIndex = read_json(&index_path)?;
+    if index.stops.is_empty() {
+        anyhow::bail!(
+            "{}: no scan stops; the hybrid map needs the 3D sweeps of at least one stop",
+            index_path.display()
+        );
+    }
+
     // 1. Grid SLAM.
     let log_path = run.join("log.clf");
     let log = read_log(&log_path, ParseMode::Lenient)?;
@@ -146,8 +155,6 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
     lap("grid SLAM", &mut stage_s);
 
     // 2. The stops in the map frame, with their clouds.
-    let index_path = run.join("sweeps.json");
-    let index: SweepIndex = read_json(&index_path)?;
     let mount = read_json::<SimConfig>(&run.join("config.json"))
         .map(|c| c.rotating.mount_m)
         .unwrap_or(SimConfig::default().rotating.mount_m);
