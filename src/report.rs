@@ -299,9 +299,9 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
 
     s.push_str("<h2>Grid maps</h2>\n<div class=\"pair\">\n");
     let (w, h) = (run.map_2d.width, run.map_2d.height);
-    let _ = write!(
+    let _ = writeln!(
         s,
-        "<figure><img alt=\"planar grid\" src=\"{}\"><figcaption>The planar SLAM grid ({} x {} cells of {} m)</figcaption></figure>\n",
+        "<figure><img alt=\"planar grid\" src=\"{}\"><figcaption>The planar SLAM grid ({} x {} cells of {} m)</figcaption></figure>",
         png_data_uri(w, h, grid_rgb(&run.map_2d))?,
         w,
         h,
@@ -314,9 +314,9 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
     );
 
     s.push_str("<h2>Topological maps</h2>\n<div class=\"pair\">\n");
-    let _ = write!(
+    let _ = writeln!(
         s,
-        "<figure>{}<figcaption>2D alone: rooms (filled), rectangles (dashed), doors (red), the graph (blue)</figcaption></figure>\n",
+        "<figure>{}<figcaption>2D alone: rooms (filled), rectangles (dashed), doors (red), the graph (blue)</figcaption></figure>",
         topology_svg(&run.map_2d, &run.topology_2d)?
     );
     let _ = write!(
@@ -351,9 +351,9 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
             stop.pose.y,
             stop.planes.planes.len()
         );
-        let _ = write!(
+        let _ = writeln!(
             s,
-            "<figure>{}<figcaption>{}</figcaption></figure>\n",
+            "<figure>{}<figcaption>{}</figcaption></figure>",
             planes_svg(&stop.planes, &title, 260.0),
             escape(&title)
         );

@@ -89,7 +89,7 @@ pub fn wall_segments(planes: &PlaneMap, stop: usize, config: &WallConfig) -> Vec
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
                 (a.min(s), b.max(s))
             });
-        if !(hi - lo >= config.min_length_m) {
+        if hi - lo < config.min_length_m || hi.is_nan() || lo.is_nan() {
             continue;
         }
         let base = normal * offset;
