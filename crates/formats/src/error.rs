@@ -140,8 +140,9 @@ mod tests {
             Path::new("/no/such/file"),
             std::io::Error::new(std::io::ErrorKind::NotFound, "not found"),
         );
-        assert!(e.to_string().starts_with("/no/such/file: "));
+        assert_eq!(e.to_string(), "/no/such/file: not found");
         assert_eq!(e.location(), Location::None);
-        assert!(std::error::Error::source(&e).is_some());
+        // The cause is in the message, not chained again (which would print it twice).
+        assert!(std::error::Error::source(&e).is_none());
     }
 }
