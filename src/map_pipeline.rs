@@ -57,8 +57,13 @@ pub struct MapConfig {
 
 impl Default for MapConfig {
     fn default() -> Self {
+        let mut slam = SlamConfig::default();
+        // Buildings scanned with 3D stops are the walled indoor floors the wall correction is
+        // made for (simulated office: ATE 1.3 -> 1.0 cm); `slam` leaves it off by default, as
+        // it hurts on the cluttered intel log.
+        slam.walls.enabled = true;
         MapConfig {
-            slam: SlamConfig::default(),
+            slam,
             planes: PlanesConfig::default(),
             walls: WallConfig::default(),
             hybrid: HybridConfig::default(),

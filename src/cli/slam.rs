@@ -97,6 +97,12 @@ pub fn run(args: &Args) -> Result<()> {
         "time         {seconds:.2} s, {:.0} scans/s",
         s.scans as f64 / seconds.max(1e-9)
     );
+    if cfg.walls.enabled {
+        println!(
+            "walls        {} mapped; {} of {} updates corrected by them",
+            s.walls, s.wall_corrections, s.updates
+        );
+    }
     println!(
         "map memory   {:.1} MiB of tiles over all particles",
         s.map_bytes as f64 / (1 << 20) as f64

@@ -1,5 +1,6 @@
 //! Settings of the filter, with defaults that need no tuning for indoor laser logs.
 
+use crate::wall_correction::WallCorrectionConfig;
 use serde::{Deserialize, Serialize};
 
 /// Everything the filter takes besides its input.
@@ -50,6 +51,8 @@ pub struct SlamConfig {
     pub occupied_ratio: f64,
     /// Re-match every logged scan against the final map for the output trajectory.
     pub refine_trajectory: bool,
+    /// Pose correction by the walls seen so far.
+    pub walls: WallCorrectionConfig,
 }
 
 impl Default for SlamConfig {
@@ -76,6 +79,7 @@ impl Default for SlamConfig {
             match_refinements: 5,
             occupied_ratio: 0.25,
             refine_trajectory: false,
+            walls: WallCorrectionConfig::default(),
         }
     }
 }

@@ -21,6 +21,7 @@ mod particle_filter;
 mod path;
 mod pipeline;
 mod scan_matcher;
+pub mod wall_correction;
 
 pub use config::SlamConfig;
 pub use grid::{Cell, Grid};

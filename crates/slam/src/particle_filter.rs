@@ -6,6 +6,7 @@ use crate::motion_model;
 use crate::observation::{Observation, ScanPoints};
 use crate::path::{self, PathNode};
 use crate::scan_matcher;
+use crate::wall_correction::{WallMap, apply, scan_segments};
 use hybridmap_geometry::Pose2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -34,6 +35,10 @@ pub struct ParticleFilter {
     pub updates: usize,
     /// Resamplings done.
     pub resamples: usize,
+    /// The walls mapped for the wall correction (empty when it is off).
+    pub walls: WallMap,
+    /// Updates whose pose the walls corrected.
+    pub wall_corrections: usize,
 }
 
 fn stream(seed: u64, update: usize, particle: usize) -> ChaCha8Rng {
@@ -83,19 +88,23 @@ impl ParticleFilter {
             particles: vec![p; cfg.particles.max(1)],
             updates: 0,
             resamples: 0,
+            walls: WallMap::default(),
+            wall_corrections: 0,
         }
     }
 
-    /// One update with the odometry moving from `odom_from` to `odom_to` and what was seen there.
+    /// One update with the odometry moving from `odom_from` to `odom_to` and what was seen
+    /// there: motion, scan-matched proposal and weight per particle, resampling, the wall
+    /// correction (when on), then the scan into every particle's path and map.
     pub fn update(&mut self, odom_from: &Pose2, odom_to: &Pose2, obs: &Observation) {
-        let cfg = &self.cfg;
         let update = self.updates;
         let first = update == 0;
-        self.particles
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, p)| {
-                if !first {
+        if !first {
+            let cfg = &self.cfg;
+            self.particles
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, p)| {
                     let mut rng = stream(cfg.seed, update, i);
                     let guess = motion_model::sample(&p.pose, odom_from, odom_to, cfg, &mut rng);
                     let (pose, fit) = scan_matcher::optimize(&p.map, &guess, &obs.matched, cfg);
@@ -108,16 +117,34 @@ impl ParticleFilter {
                         p.log_weight +=
                             scan_matcher::fit(&p.map, &guess, &obs.matched, cfg).log_likelihood;
                     }
-                }
-                p.path = path::push(&p.path, p.pose, update);
-            });
-        if !first {
+                });
             self.resample_if_needed(update);
         }
-        self.particles
-            .par_iter_mut()
-            .for_each(|p| integrate(&mut p.map, &p.pose, &obs.beams));
+        if self.cfg.walls.enabled {
+            self.correct_by_walls(obs);
+        }
+        self.particles.par_iter_mut().for_each(|p| {
+            p.path = path::push(&p.path, p.pose, update);
+            integrate(&mut p.map, &p.pose, &obs.beams);
+        });
         self.updates += 1;
+    }
+
+    /// Corrects every particle by the walls the best one's scan matches, then maps the
+    /// scan's walls from the corrected best pose.
+    fn correct_by_walls(&mut self, obs: &Observation) {
+        let cfg = &self.cfg.walls;
+        let segments = scan_segments(&obs.beams.ends, cfg);
+        let best = self.best_index();
+        let about = self.particles[best].pose;
+        if let Some(c) = self.walls.correction(&segments, &about, cfg) {
+            for p in &mut self.particles {
+                p.pose = apply(&c, &about, &p.pose);
+            }
+            self.wall_corrections += 1;
+        }
+        let corrected = self.particles[best].pose;
+        self.walls.add(&segments, &corrected, cfg);
     }
 
     /// Normalized weights, smoothed: `exp((l - l_max) / gain)`.
@@ -168,6 +195,10 @@ impl ParticleFilter {
 
     /// The particle of highest weight (the first of them on ties).
     pub fn best(&self) -> &Particle {
+        &self.particles[self.best_index()]
+    }
+
+    fn best_index(&self) -> usize {
         let w = self.weights();
         let mut best = 0;
         for (i, x) in w.iter().enumerate() {
@@ -175,7 +206,7 @@ impl ParticleFilter {
                 best = i;
             }
         }
-        &self.particles[best]
+        best
     }
 
     /// Distinct tiles over all particles' maps, and the bytes they take.

@@ -30,6 +30,10 @@ pub struct SlamStats {
     pub resamples: usize,
     /// Bytes of all particles' map tiles at the end, shared tiles counted once.
     pub map_bytes: usize,
+    /// Updates whose pose the walls corrected.
+    pub wall_corrections: usize,
+    /// Walls mapped by the wall correction.
+    pub walls: usize,
 }
 
 /// The result: the best particle's map and path.
@@ -117,6 +121,8 @@ pub fn run_slam(
         updates: filter.updates,
         resamples: filter.resamples,
         map_bytes: filter.map_memory_bytes(),
+        wall_corrections: filter.wall_corrections,
+        walls: filter.walls.walls.len(),
     };
 
     // Every primary scan: the pose of the last update before it, moved on by odometry.
