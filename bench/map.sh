@@ -5,8 +5,9 @@
 # table tops and their height error, and the wall time (median of RUNS) and peak memory of
 # `map`, and of `demo` (simulate + map) on the default office.
 #
-# Worlds: the embedded office and lab_floor (floor plans extruded into walls have no scan
-# stops, hence no 3D sweeps, and are left out).
+# Worlds: the embedded office, the office with its people walking (`--people`: how many of
+# the cells people were seen in end up as obstacles), and lab_floor (floor plans extruded
+# into walls have no scan stops, hence no 3D sweeps, and are left out).
 #
 # Usage: bench/map.sh [RUNS]   (default 3)
 set -euo pipefail
@@ -19,14 +20,17 @@ trap 'rm -rf "$work"' EXIT
 
 median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
-worlds=(office lab_floor)
+worlds=(office office+people lab_floor)
 
-printf "%-12s %-8s %7s %7s %7s %13s %9s %13s %9s %8s %7s\n" \
-  world map ATE_cm rooms doors "IoU_min/mean" walls_% tables "height_cm" "time_s" "RSS_MiB"
+printf "%-13s %-8s %7s %7s %7s %13s %9s %13s %9s %8s %7s %8s\n" \
+  world map ATE_cm rooms doors "IoU_min/mean" walls_% tables "height_cm" "time_s" "RSS_MiB" people
 for world in "${worlds[@]}"; do
-  name=$(basename "$world" .png)
+  name=$world
   run=$work/run_$name
-  "$bin" simulate --world "$world" --out "$run" --force >/dev/null 2>&1
+  case $world in
+    *+people) "$bin" simulate --world "${world%+people}" --people --out "$run" --force >/dev/null 2>&1 ;;
+    *) "$bin" simulate --world "$world" --out "$run" --force >/dev/null 2>&1 ;;
+  esac
   times=()
   for _ in $(seq 1 "$runs"); do
     /usr/bin/time -f '%e %M' -o "$work/t" "$bin" map "$run" --out "$work/map_$name" --force >"$work/log_$name" 2>/dev/null
@@ -38,12 +42,13 @@ for world in "${worlds[@]}"; do
 import json, sys
 e = json.load(open(sys.argv[1])); name, t, rss = sys.argv[2], float(sys.argv[3]), sys.argv[4]
 def line(kind, topo, walls, tables, time, mem):
-    print("%-12s %-8s %7.2f %7s %7s %13s %9.1f %13s %9s %8s %7s" % (
+    print("%-13s %-8s %7.2f %7s %7s %13s %9.1f %13s %9s %8s %7s %8s" % (
         name, kind, 100 * e["pose"]["ate_rmse_m"],
         "%d/%d+%d" % (topo["rooms_found"], len(topo["rooms"]), topo["extra_rooms"]),
         "%d/%d+%d" % (topo["doors_found"], len(topo["doors"]), topo["extra_doors"]),
         "%.3f/%.3f" % (topo["min_iou"], topo["mean_iou"]), 100 * walls["recall"],
-        tables, "" if kind == "2D" else "%.1f" % (100 * e["tables"]["max_height_error_m"]), time, mem))
+        tables, "" if kind == "2D" else "%.1f" % (100 * e["tables"]["max_height_error_m"]), time, mem,
+        "" if kind == "2D" or not e["people"]["cells"] else "%d/%d" % (e["people"]["left_in_hybrid"], e["people"]["cells"])))
 line("2D", e["topology_2d"], e["walls_2d"], "-", "", "")
 tb = e["tables"]
 line("hybrid", e["topology"], e["walls"], "%d/%d" % (tb["found"], tb["true_tables"]), "%.2f" % t, rss)
@@ -60,4 +65,5 @@ for _ in $(seq 1 "$runs"); do
 done
 echo
 echo "demo (simulate + map, office): median $(printf "%s\n" "${times[@]}" | median) s, peak $((rss / 1024)) MiB"
-echo "targets: ATE <= 3 cm; every room and door; hybrid IoU >= 0.9 and above 2D; walls >= 95 %; table height <= 3 cm; demo < 60 s"
+echo "people: cells people were seen in that are obstacles in the hybrid grid / all such cells"
+echo "targets: ATE <= 3 cm; every room and door; hybrid IoU >= 0.9 and above 2D; walls >= 95 %; table height <= 3 cm; people rejected; demo < 60 s"

@@ -44,6 +44,15 @@ pub struct TableScores {
     pub mean_height_error_m: f64,
 }
 
+/// People the rotating scanner caught, against the hybrid grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeopleScores {
+    /// Cells holding points of people between the floor and the robot's height.
+    pub cells: usize,
+    /// Of them, occupied in the hybrid grid while free or unknown in the planar one.
+    pub left_in_hybrid: usize,
+}
+
 /// What `evaluation.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct MapEvaluation {
@@ -61,6 +70,8 @@ pub struct MapEvaluation {
     pub tables: TableScores,
     /// The merged planes against the per-point truth.
     pub planes: PlanesEvaluation,
+    /// People rejected from the hybrid grid.
+    pub people: PeopleScores,
 }
 
 /// Scores `result` against the truth of the run `run`, if it has one (`truth/`).
@@ -138,6 +149,7 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
 
     let planes_truth = load_truth(&run.join("sweeps.json"), &[])?;
     let planes = evaluate_planes(&result.merged_planes, &planes_truth);
+    let people = people_scores(result, &planes_truth.surfaces);
     Ok(Some(MapEvaluation {
         pose,
         topology_2d,
@@ -146,7 +158,33 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
         walls,
         tables,
         planes,
+        people,
     }))
+}
+
+/// Counts the cells of people's points (truth label -1) in the band and those the hybrid grid
+/// added as obstacles.
+fn people_scores(result: &HybridRun, surfaces: &[i32]) -> PeopleScores {
+    let frame = result.hybrid.frame;
+    let floor = result.merged_planes.floor_height_m.unwrap_or(0.0);
+    let band = [0.05, 1.25];
+    let mut cells: Vec<usize> = result
+        .merged_set
+        .points
+        .iter()
+        .zip(surfaces)
+        .filter(|(p, s)| {
+            let z = f64::from(p[2]) - floor;
+            **s == -1 && z >= band[0] && z < band[1]
+        })
+        .filter_map(|(p, _)| frame.index_of(Point2::new(f64::from(p[0]), f64::from(p[1]))))
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    PeopleScores {
+        left_in_hybrid: cells.iter().filter(|&&i| result.hybrid.added[i]).count(),
+        cells: cells.len(),
+    }
 }
 
 fn transform_polygon(pose: &Pose2, polygon: &Polygon2) -> Polygon2 {

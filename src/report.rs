@@ -241,6 +241,15 @@ fn evaluation_table(s: &mut String, e: &MapEvaluation) {
             "".into(),
         ],
     );
+    row(
+        s,
+        &[
+            "people: cells seen in / left as obstacles".into(),
+            "-".into(),
+            format!("{} / {}", e.people.cells, e.people.left_in_hybrid),
+            "0 left".into(),
+        ],
+    );
     s.push_str("</table>\n<h3>Rooms</h3>\n<table>\n<tr><th>room</th><th>IoU 2D alone</th><th>IoU hybrid</th></tr>\n");
     for (a, b) in e.topology_2d.rooms.iter().zip(&e.topology.rooms) {
         row(

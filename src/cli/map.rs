@@ -129,6 +129,12 @@ fn print_summary(run: &HybridRun, e: Option<&MapEvaluation>, eval_s: f64, write_
         "planes       precision {:.3}, recall {:.3}, label accuracy {:.4}",
         e.planes.detection.precision, e.planes.detection.recall, e.planes.label_accuracy
     );
+    if e.people.cells > 0 {
+        println!(
+            "people       {} of the {} cells people were seen in are obstacles in the hybrid grid",
+            e.people.left_in_hybrid, e.people.cells
+        );
+    }
 }
 
 /// Runs `hybridmap map`.

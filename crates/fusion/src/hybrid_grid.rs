@@ -6,7 +6,9 @@
 //! cross it without ending there. A 3D obstacle is a cell some stop hit and no layer of
 //! which as many stops saw through as hit: a table seen from one stop stays (no other ray
 //! crosses its top), a person who walked past one stop is rejected, because the other stops'
-//! rays went through where they stood.
+//! rays went through where they stood, or the planar scans did, again and again, at their
+//! height, where the planar grid is free. Over cells the planar grid has free, a 3D obstacle
+//! must be seen from two stops (the table tops the planes found come in as footprints).
 
 use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2};
 use rayon::prelude::*;
@@ -91,6 +93,14 @@ pub struct HybridConfig {
     /// Free pockets smaller than this that the 3D obstacles cut off (the knee space under
     /// a desk) are closed, square metres.
     pub max_pocket_m2: f64,
+    /// Height of the planar scanners above the floor, metres: where the planar grid has a
+    /// cell free, the layer at this height counts as seen through by one more stop (the
+    /// planar scans crossed it again and again), so that a person the rotating scanner caught
+    /// from its only stop is still rejected. A table top above the scan plane is untouched.
+    pub planar_scan_height_m: f64,
+    /// A connected blob of 3D evidence of which at least this part was rejected is rejected
+    /// whole: a person's shoulders go with the legs the planar scans saw through.
+    pub reject_blob_fraction: f64,
 }
 
 impl Default for HybridConfig {
@@ -103,6 +113,8 @@ impl Default for HybridConfig {
             ray_stride: 3,
             wall_top_m: 1.8,
             max_pocket_m2: 1.0,
+            planar_scan_height_m: 0.1,
+            reject_blob_fraction: 0.3,
         }
     }
 }
@@ -155,6 +167,12 @@ pub fn hybrid_grid(
         added: vec![false; n],
         rejected: vec![false; n],
     };
+    let planar_layer = (config.planar_scan_height_m >= config.band_m[0]
+        && config.planar_scan_height_m < config.band_m[1])
+        .then(|| {
+            (((config.planar_scan_height_m - config.band_m[0]) / config.layer_m) as usize)
+                .min(layers - 1)
+        });
     let mut hit_stops = vec![0u8; layers];
     let mut through_stops = vec![0u8; layers];
     for i in 0..n {
@@ -169,10 +187,20 @@ pub fn hybrid_grid(
                 through_stops[l] += ((e.through[i] >> l) & 1) as u8;
             }
         }
+        if let Some(l) = planar_layer
+            && (0..20).contains(&cells[i])
+        {
+            through_stops[l] += 1;
+        }
         let contradicted =
             (0..layers).any(|l| hit_stops[l] > 0 && through_stops[l] >= hit_stops[l]);
         let hit = hit_stops.iter().any(|&h| h > 0);
-        if hit && contradicted {
+        // Where the planar scans saw free space, one stop's glimpse is not enough: a thing
+        // there must be seen from two stops (table tops come in as footprints).
+        let planar_free = (0..20).contains(&cells[i]);
+        let stops_hitting = evidence.iter().filter(|e| e.hit[i] != 0).count();
+        let seen_once_over_free = planar_free && stops_hitting < 2;
+        if hit && (contradicted || seen_once_over_free) {
             hybrid.rejected[i] = true;
             continue;
         }
@@ -183,6 +211,7 @@ pub fn hybrid_grid(
             hybrid.occupy(i);
         }
     }
+    hybrid.reject_blobs(cells, config.reject_blob_fraction);
     for f in footprints {
         for i in cells_inside(&frame, f) {
             hybrid.occupy(i);
@@ -199,6 +228,58 @@ impl HybridGrid {
         }
         self.cells[i] = 100;
         self.rejected[i] = false;
+    }
+
+    /// Rejects, whole, each 8-connected blob of 3D evidence (added or rejected cells, not
+    /// walls) of which at least `fraction` was rejected, restoring the planar cells `base`.
+    fn reject_blobs(&mut self, base: &[i8], fraction: f64) {
+        let (w, h) = (self.frame.width, self.frame.height);
+        let in_blob = |g: &HybridGrid, i: usize| (g.added[i] || g.rejected[i]) && !g.wall[i];
+        let mut seen = vec![false; w * h];
+        let mut blob = Vec::new();
+        let mut stack = Vec::new();
+        for start in 0..w * h {
+            if seen[start] || !in_blob(self, start) {
+                continue;
+            }
+            blob.clear();
+            seen[start] = true;
+            stack.push(start);
+            while let Some(i) = stack.pop() {
+                blob.push(i);
+                let (c, r) = ((i % w) as i64, (i / w) as i64);
+                for (dc, dr) in [
+                    (-1, -1),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
+                    let (x, y) = (c + dc, r + dr);
+                    if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                        continue;
+                    }
+                    let j = y as usize * w + x as usize;
+                    if !seen[j] && in_blob(self, j) {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            let rejected = blob.iter().filter(|&&i| self.rejected[i]).count();
+            if rejected as f64 >= fraction * blob.len() as f64 {
+                for &i in &blob {
+                    if self.added[i] {
+                        self.cells[i] = base[i];
+                        self.added[i] = false;
+                    }
+                    self.rejected[i] = true;
+                }
+            }
+        }
     }
 
     /// Occupies the free 4-connected pockets smaller than `max_area_m2` that touch a cell
@@ -456,7 +537,9 @@ mod tests {
         let mut a_points = box_points(1.0, 1.6, -0.3, 0.3, 0.7, 0.75);
         a_points.extend(box_points(-1.7, -1.5, -0.1, 0.1, 0.0, 1.7));
         a_points.extend(floor_ring(0.0, 0.0, 3.0));
-        let b_points = floor_ring(-3.2, 0.0, 3.5);
+        // Stop B sees the table too (a thing over free planar cells needs two stops).
+        let mut b_points = floor_ring(-3.2, 0.0, 3.5);
+        b_points.extend(box_points(1.0, 1.6, -0.3, 0.3, 0.7, 0.75));
         let a = StopCloud {
             points: &a_points,
             sensor: Point3::new(0.0, 0.0, 1.0),
@@ -484,9 +567,43 @@ mod tests {
             "person"
         );
         assert_eq!(g.cells[at(-1.58, 0.12)], 0);
-        // Without the second stop nothing contradicts the person.
-        let g = hybrid_grid(frame, &base, &[a], &[], &HybridConfig::default());
+        // Without the second stop and the planar grid (unknown there), nothing contradicts
+        // the person.
+        let unknown = vec![-1i8; frame.width * frame.height];
+        let g = hybrid_grid(frame, &unknown, &[a], &[], &HybridConfig::default());
         assert!(g.added[at(-1.58, 0.12)]);
+    }
+
+    #[test]
+    fn what_one_stop_alone_saw_over_free_planar_cells_is_rejected() {
+        let frame = frame();
+        let mut base = vec![0i8; frame.width * frame.height];
+        let mut points = box_points(-1.7, -1.5, -0.1, 0.1, 0.0, 1.7);
+        points.extend(box_points(1.0, 1.6, -0.3, 0.3, 0.7, 0.75));
+        let stop = StopCloud {
+            points: &points,
+            sensor: Point3::new(0.0, 0.0, 1.0),
+            floor_z_m: 0.0,
+            on_wall: &[],
+        };
+        let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
+        let g = hybrid_grid(frame, &base, &[stop], &[], &HybridConfig::default());
+        assert!(
+            g.rejected[at(-1.58, 0.12)] && g.cells[at(-1.58, 0.12)] == 0,
+            "person"
+        );
+        assert!(
+            !g.added[at(1.32, 0.32)],
+            "one glimpse of the table over free cells"
+        );
+        // The table as a plane's footprint stays.
+        let top = [Polygon2::rectangle(1.0, -0.3, 1.6, 0.3)];
+        let g = hybrid_grid(frame, &base, &[stop], &top, &HybridConfig::default());
+        assert!(g.added[at(1.32, 0.28)] && g.rejected[at(-1.58, 0.12)]);
+        // Where the planar grid saw the person (occupied), the 3D evidence agrees.
+        base[at(-1.58, 0.12)] = 100;
+        let g = hybrid_grid(frame, &base, &[stop], &[], &HybridConfig::default());
+        assert!(!g.rejected[at(-1.58, 0.12)] && g.cells[at(-1.58, 0.12)] == 100);
     }
 
     #[test]
