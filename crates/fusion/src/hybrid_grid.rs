@@ -175,7 +175,7 @@ pub fn hybrid_grid(
         });
     let mut hit_stops = vec![0u8; layers];
     let mut through_stops = vec![0u8; layers];
-    for i in 0..n {
+    for (i, &planar) in cells.iter().enumerate().take(n) {
         if evidence.iter().all(|e| e.hit[i] == 0 && !e.wall[i]) {
             continue;
         }
@@ -188,7 +188,7 @@ pub fn hybrid_grid(
             }
         }
         if let Some(l) = planar_layer
-            && (0..20).contains(&cells[i])
+            && (0..20).contains(&planar)
         {
             through_stops[l] += 1;
         }
@@ -197,7 +197,7 @@ pub fn hybrid_grid(
         let hit = hit_stops.iter().any(|&h| h > 0);
         // Where the planar scans saw free space, one stop's glimpse is not enough: a thing
         // there must be seen from two stops (table tops come in as footprints).
-        let planar_free = (0..20).contains(&cells[i]);
+        let planar_free = (0..20).contains(&planar);
         let stops_hitting = evidence.iter().filter(|e| e.hit[i] != 0).count();
         let seen_once_over_free = planar_free && stops_hitting < 2;
         if hit && (contradicted || seen_once_over_free) {
