@@ -13,6 +13,7 @@
 use crate::laser_log::range_scans;
 use crate::maps::occupancy_map;
 use crate::run_dir::{SweepIndex, read_json};
+use crate::scan_input::transformed;
 use crate::topology_out::free_space_of;
 use anyhow::{Context, Result};
 use hybridmap_formats::carmen::{ParseMode, read_log};
@@ -173,14 +174,7 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
             let cloud = read_cloud(&dir.join(&entry.file))?;
             let iso = pose.to_isometry3(0.0);
             let sensor = iso * Point3::new(mount[0], mount[1], mount[2]);
-            let points: Vec<[f32; 3]> = cloud
-                .points
-                .iter()
-                .map(|p| {
-                    let q = iso * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-                    [q.x as f32, q.y as f32, q.z as f32]
-                })
-                .collect();
+            let points = transformed(&cloud.points, &iso);
             Ok((
                 entry.index,
                 entry.timestamp_s,

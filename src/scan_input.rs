@@ -168,13 +168,16 @@ fn add_cloud(set: &mut ScanSet, cloud: &PointCloud, pose: &Isometry3, sensor_m: 
         set.push(&cloud.points, sensor);
         return;
     }
-    let points: Vec<[f32; 3]> = cloud
-        .points
+    set.push(&transformed(&cloud.points, pose), sensor);
+}
+
+/// The points moved by `pose` (`target_from_cloud`).
+pub fn transformed(points: &[[f32; 3]], pose: &Isometry3) -> Vec<[f32; 3]> {
+    points
         .iter()
         .map(|p| {
             let q = pose * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
             [q.x as f32, q.y as f32, q.z as f32]
         })
-        .collect();
-    set.push(&points, sensor);
+        .collect()
 }

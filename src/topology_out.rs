@@ -95,11 +95,7 @@ pub struct RectangleJson {
 impl RectangleJson {
     /// The rectangle's corners, counter-clockwise.
     pub fn polygon(&self) -> hybridmap_geometry::Polygon2 {
-        let c = Point2::new(self.center[0], self.center[1]);
-        let u = hybridmap_geometry::Vector2::new(self.yaw.cos(), self.yaw.sin());
-        let v = hybridmap_geometry::Vector2::new(-u.y, u.x);
-        let (a, b) = (u * (0.5 * self.width), v * (0.5 * self.depth));
-        hybridmap_geometry::Polygon2::new(vec![c - a - b, c + a - b, c + a + b, c - a + b])
+        crate::topology_truth::rectangle_polygon(self.center, self.yaw, self.width, self.depth)
     }
 }
 

@@ -2,6 +2,7 @@
 //! topological maps.
 
 use crate::planes_truth::room_rectangle;
+use crate::topology_out::TopologyFile;
 use crate::world_json::WorldTruth;
 use hybridmap_eval::{FoundDoor, FoundRoom, TrueDoor, TrueRoom};
 use hybridmap_geometry::{Point2, Polygon2};
@@ -50,6 +51,28 @@ pub fn found_topology(topology: &TopologicalMap) -> (Vec<FoundRoom>, Vec<FoundDo
         .iter()
         .map(|d| FoundDoor {
             centre: d.segment.midpoint(),
+            rooms: d.rooms,
+        })
+        .collect();
+    (rooms, doors)
+}
+
+/// The rooms (by their rectangles) and doors of a `topology.json` as read back.
+pub fn found_in_file(file: &TopologyFile) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
+    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
+    let rooms = file
+        .rooms
+        .iter()
+        .map(|r| FoundRoom {
+            id: r.id,
+            rectangle: r.rectangle.polygon(),
+        })
+        .collect();
+    let doors = file
+        .doors
+        .iter()
+        .map(|d| FoundDoor {
+            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
             rooms: d.rooms,
         })
         .collect();

@@ -1,11 +1,10 @@
 //! `hybridmap eval`: results against ground truth.
 
 use anyhow::Result;
-use hybridmap_eval::{FoundDoor, FoundRoom, TopologyScores, evaluate_trajectory, score_topology};
+use hybridmap_eval::{TopologyScores, evaluate_trajectory, score_topology};
 use hybridmap_formats::label_image::read_label_png;
 use hybridmap_formats::map_server::read_grayscale;
 use hybridmap_formats::tum::read_tum;
-use hybridmap_geometry::Point2;
 use hybridmap_topology::evaluate::{
     DoorScores, RoomScores, door_scores, doors_of_labels, label_components, room_scores, true_doors,
 };
@@ -175,24 +174,8 @@ pub fn evaluate_topology(
 ) -> Result<TopologyScores> {
     let found = hybridmap::topology_out::read_topology_json(topology)?;
     let truth: hybridmap::world_json::WorldTruth = hybridmap::run_dir::read_json(world)?;
-    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
     let (true_rooms, true_doors) = hybridmap::topology_truth::true_topology(&truth);
-    let found_rooms: Vec<FoundRoom> = found
-        .rooms
-        .iter()
-        .map(|r| FoundRoom {
-            id: r.id,
-            rectangle: r.rectangle.polygon(),
-        })
-        .collect();
-    let found_doors: Vec<FoundDoor> = found
-        .doors
-        .iter()
-        .map(|d| FoundDoor {
-            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
-            rooms: d.rooms,
-        })
-        .collect();
+    let (found_rooms, found_doors) = hybridmap::topology_truth::found_in_file(&found);
     Ok(score_topology(
         &true_rooms,
         &true_doors,

@@ -98,8 +98,8 @@ pub struct HybridConfig {
     /// planar scans crossed it again and again), so that a person the rotating scanner caught
     /// from its only stop is still rejected. A table top above the scan plane is untouched.
     pub planar_scan_height_m: f64,
-    /// A connected blob of 3D evidence of which at least this part was rejected is rejected
-    /// whole: a person's shoulders go with the legs the planar scans saw through.
+    /// A connected blob of 3D evidence of which at least this part was seen through is
+    /// rejected whole: a person's shoulders go with the legs the planar scans saw through.
     pub reject_blob_fraction: f64,
 }
 
@@ -175,6 +175,7 @@ pub fn hybrid_grid(
         });
     let mut hit_stops = vec![0u8; layers];
     let mut through_stops = vec![0u8; layers];
+    let mut seen_through = vec![false; n];
     for (i, &planar) in cells.iter().enumerate().take(n) {
         if evidence.iter().all(|e| e.hit[i] == 0 && !e.wall[i]) {
             continue;
@@ -202,6 +203,7 @@ pub fn hybrid_grid(
         let seen_once_over_free = planar_free && stops_hitting < 2;
         if hit && (contradicted || seen_once_over_free) {
             hybrid.rejected[i] = true;
+            seen_through[i] = contradicted;
             continue;
         }
         if evidence.iter().any(|e| e.wall[i]) {
@@ -211,7 +213,7 @@ pub fn hybrid_grid(
             hybrid.occupy(i);
         }
     }
-    hybrid.reject_blobs(cells, config.reject_blob_fraction);
+    hybrid.reject_blobs(cells, &seen_through, config.reject_blob_fraction);
     for f in footprints {
         for i in cells_inside(&frame, f) {
             hybrid.occupy(i);
@@ -231,8 +233,9 @@ impl HybridGrid {
     }
 
     /// Rejects, whole, each 8-connected blob of 3D evidence (added or rejected cells, not
-    /// walls) of which at least `fraction` was rejected, restoring the planar cells `base`.
-    fn reject_blobs(&mut self, base: &[i8], fraction: f64) {
+    /// walls) of which at least `fraction` was seen through by other stops, restoring the
+    /// planar cells `base`.
+    fn reject_blobs(&mut self, base: &[i8], seen_through: &[bool], fraction: f64) {
         let (w, h) = (self.frame.width, self.frame.height);
         let in_blob = |g: &HybridGrid, i: usize| (g.added[i] || g.rejected[i]) && !g.wall[i];
         let mut seen = vec![false; w * h];
@@ -269,7 +272,7 @@ impl HybridGrid {
                     }
                 }
             }
-            let rejected = blob.iter().filter(|&&i| self.rejected[i]).count();
+            let rejected = blob.iter().filter(|&&i| seen_through[i]).count();
             if rejected as f64 >= fraction * blob.len() as f64 {
                 for &i in &blob {
                     if self.added[i] {

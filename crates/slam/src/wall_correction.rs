@@ -345,18 +345,36 @@ mod tests {
         // The filter thinks the robot is 5 cm to the left, 5 cm ahead, turned 1 degree.
         let wrong = Pose2::new(0.05, 1.05, 0.1 + 1f64.to_radians());
         let segments = scan_segments(&corridor_scan(&truth), &cfg);
-        let c = walls
-            .correction(&segments, &wrong, &cfg)
-            .expect("a correction");
-        assert_eq!(c.matches, 2);
-        let fixed = apply(&c, &wrong, &wrong);
+        let fused = |cfg: &WallCorrectionConfig| {
+            let c = walls
+                .correction(&segments, &wrong, cfg)
+                .expect("a correction");
+            assert_eq!(c.matches, 2);
+            apply(&c, &wrong, &wrong)
+        };
+        // Fused with the filter's estimate: the errors across the corridor and in heading
+        // shrink, the one along it (which the walls do not see) stays.
+        let fixed = fused(&cfg);
+        assert!((fixed.y - 1.0).abs() < 0.035, "across: {}", fixed.y);
+        assert!(
+            angle_diff(fixed.theta, 0.1).abs() < 0.7f64.to_radians(),
+            "{}",
+            fixed.theta
+        );
+        assert!((fixed.x - 0.05).abs() < 0.005, "along: {}", fixed.x);
+        // With little trust in the filter the walls decide alone.
+        let loose = WallCorrectionConfig {
+            filter_sigma_m: 1.0,
+            filter_sigma_rad: 0.5,
+            ..cfg.clone()
+        };
+        let fixed = fused(&loose);
         assert!((fixed.y - 1.0).abs() < 0.005, "across: {}", fixed.y);
         assert!(
             angle_diff(fixed.theta, 0.1).abs() < 0.1f64.to_radians(),
             "{}",
             fixed.theta
         );
-        // Along the corridor the walls say nothing: the filter's estimate stays.
         assert!((fixed.x - 0.05).abs() < 0.005, "along: {}", fixed.x);
     }
 
