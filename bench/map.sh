@@ -51,7 +51,7 @@ def line(kind, topo, walls, tables, time, mem):
         "" if kind == "2D" or not e["people"]["cells"] else "%d/%d" % (e["people"]["left_in_hybrid"], e["people"]["cells"])))
 line("2D", e["topology_2d"], e["walls_2d"], "-", "", "")
 tb = e["tables"]
-line("hybrid", e["topology"], e["walls"], "%d/%d" % (tb["found"], tb["true_tables"]), "%.2f" % t, rss)
+line("hybrid", e["topology"], e["walls"], "%d/%d (%d/%d)" % (tb["found"], tb["true_tables"], tb["observable_found"], tb["observable"]), "%.2f" % t, rss)
 PY
 done
 
@@ -65,5 +65,6 @@ for _ in $(seq 1 "$runs"); do
 done
 echo
 echo "demo (simulate + map, office): median $(printf "%s\n" "${times[@]}" | median) s, peak $((rss / 1024)) MiB"
+echo "tables: found / true table tops (found / observable: at least 200 points in the sweeps)"
 echo "people: cells people were seen in that are obstacles in the hybrid grid / all such cells"
 echo "targets: ATE <= 3 cm; every room and door; hybrid IoU >= 0.9 and above 2D; walls >= 95 %; table height <= 3 cm; people rejected; demo < 60 s"

@@ -28,6 +28,9 @@ pub const WALL_CUT_M: f64 = 0.5;
 pub const WALL_TOLERANCE_M: f64 = 0.1;
 /// A found table top matches a true one when its centre lies inside it or this near.
 pub const TABLE_TOLERANCE_M: f64 = 0.3;
+/// A true table top is observable when the sweeps put at least this many points on it
+/// (tops near a wall, seen at grazing angles from the stops, get a few dozen).
+pub const OBSERVABLE_TABLE_POINTS: usize = 200;
 
 /// How the table tops were found.
 #[derive(Debug, Clone, Serialize)]
@@ -36,6 +39,10 @@ pub struct TableScores {
     pub true_tables: usize,
     /// Of them, matched by a found table top.
     pub found: usize,
+    /// True table tops with at least [`OBSERVABLE_TABLE_POINTS`] points in the sweeps.
+    pub observable: usize,
+    /// Of them, matched by a found table top.
+    pub observable_found: usize,
     /// Found table tops matching none.
     pub extra: usize,
     /// Largest height error of the matched ones, metres.
@@ -129,14 +136,23 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
     let walls_2d = recall(&result.map_2d);
     let walls = recall(&result.map_hybrid);
 
-    let true_tables: Vec<(Polygon2, f64)> = world
+    let planes_truth = load_truth(&run.join("sweeps.json"), &[])?;
+    let mut points_on = vec![0usize; world.surfaces.len()];
+    for &s in &planes_truth.surfaces {
+        if let Some(n) = usize::try_from(s).ok().and_then(|s| points_on.get_mut(s)) {
+            *n += 1;
+        }
+    }
+    let true_tables: Vec<(Polygon2, f64, bool)> = world
         .surfaces
         .iter()
         .filter(|s| s.label == SurfaceLabel::Table && s.area_m2 >= 0.25)
         .map(|s| {
             let outline = Polygon2::new(s.polygon.iter().map(|p| Point2::new(p.x, p.y)).collect());
             let z = s.polygon.first().map_or(0.0, |p| p.z);
-            (outline, z - world.floor_z_m)
+            let observable =
+                points_on.get(s.id as usize).copied().unwrap_or(0) >= OBSERVABLE_TABLE_POINTS;
+            (outline, z - world.floor_z_m, observable)
         })
         .collect();
     let found_tables: Vec<(Point2, f64)> = result
@@ -147,7 +163,6 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
         .collect();
     let tables = score_tables(&true_tables, &found_tables);
 
-    let planes_truth = load_truth(&run.join("sweeps.json"), &[])?;
     let planes = evaluate_planes(&result.merged_planes, &planes_truth);
     let people = people_scores(result, &planes_truth.surfaces);
     Ok(Some(MapEvaluation {
@@ -222,12 +237,13 @@ fn occupied_near(map: &OccupancyMap, p: Point2, radius_m: f64) -> bool {
     false
 }
 
-/// Matches found table tops (centre, height) to true ones (outline, height), each used once,
+/// Matches found table tops (centre, height) to true ones (outline, height, observable), each used once,
 /// the found centre inside the outline or within [`TABLE_TOLERANCE_M`] of it.
-fn score_tables(truth: &[(Polygon2, f64)], found: &[(Point2, f64)]) -> TableScores {
+fn score_tables(truth: &[(Polygon2, f64, bool)], found: &[(Point2, f64)]) -> TableScores {
     let mut used = vec![false; found.len()];
     let mut errors = Vec::new();
-    for (outline, height) in truth {
+    let mut observable_found = 0;
+    for (outline, height, observable) in truth {
         let best = found
             .iter()
             .enumerate()
@@ -245,11 +261,14 @@ fn score_tables(truth: &[(Polygon2, f64)], found: &[(Point2, f64)]) -> TableScor
         if let Some((k, _, e)) = best {
             used[k] = true;
             errors.push(e);
+            observable_found += usize::from(*observable);
         }
     }
     TableScores {
         true_tables: truth.len(),
         found: errors.len(),
+        observable: truth.iter().filter(|t| t.2).count(),
+        observable_found,
         extra: used.iter().filter(|&&u| !u).count(),
         max_height_error_m: errors.iter().copied().fold(0.0, f64::max),
         mean_height_error_m: if errors.is_empty() {

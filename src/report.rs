@@ -223,8 +223,13 @@ fn evaluation_table(s: &mut String, e: &MapEvaluation) {
             "table tops found, max height error".into(),
             "-".into(),
             format!(
-                "{} of {} ({} extra), {:.3} m",
-                e.tables.found, e.tables.true_tables, e.tables.extra, e.tables.max_height_error_m
+                "{} of {} ({} of {} observable; {} extra), {:.3} m",
+                e.tables.found,
+                e.tables.true_tables,
+                e.tables.observable_found,
+                e.tables.observable,
+                e.tables.extra,
+                e.tables.max_height_error_m
             ),
             "&le; 0.03 m".into(),
         ],

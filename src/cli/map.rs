@@ -118,9 +118,11 @@ fn print_summary(run: &HybridRun, e: Option<&MapEvaluation>, eval_s: f64, write_
         e.walls.true_m
     );
     println!(
-        "tables       {} of {} found ({} extra), height error max {:.3} m, mean {:.3} m",
+        "tables       {} of {} found ({} of the {} observable), {} extra; height error max {:.3} m, mean {:.3} m",
         e.tables.found,
         e.tables.true_tables,
+        e.tables.observable_found,
+        e.tables.observable,
         e.tables.extra,
         e.tables.max_height_error_m,
         e.tables.mean_height_error_m
