@@ -173,8 +173,8 @@ pub fn hybrid_grid(
             (((config.planar_scan_height_m - config.band_m[0]) / config.layer_m) as usize)
                 .min(layers - 1)
         });
-    let mut hit_stops = vec![0u8; layers];
-    let mut through_stops = vec![0u8; layers];
+    let mut hit_stops = vec![0u32; layers];
+    let mut through_stops = vec![0u32; layers];
     let mut seen_through = vec![false; n];
     for (i, &planar) in cells.iter().enumerate().take(n) {
         if evidence.iter().all(|e| e.hit[i] == 0 && !e.wall[i]) {
@@ -184,8 +184,8 @@ pub fn hybrid_grid(
         through_stops.fill(0);
         for e in &evidence {
             for l in 0..layers {
-                hit_stops[l] += ((e.hit[i] >> l) & 1) as u8;
-                through_stops[l] += ((e.through[i] >> l) & 1) as u8;
+                hit_stops[l] += u32::from((e.hit[i] >> l) & 1);
+                through_stops[l] += u32::from((e.through[i] >> l) & 1);
             }
         }
         if let Some(l) = planar_layer
