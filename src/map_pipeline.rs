@@ -19,13 +19,15 @@ use anyhow::{Context, Result};
 use hybridmap_formats::carmen::{ParseMode, read_log};
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_formats::read_cloud;
-use hybridmap_fusion::walls::{FusedWall, WallConfig, WallSegment, fuse_walls, wall_segments};
+use hybridmap_fusion::walls::{
+    FusedWall, WallConfig, WallSegment, fuse_walls, wall_points, wall_segments,
+};
 use hybridmap_fusion::{
     GridFrame, HybridConfig, HybridGrid, Place, RefineConfig, StopCloud, hybrid_grid, places,
     pose_at, refine_rectangles,
 };
-use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2, Progress, Vector3, convex_hull};
-use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
+use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2, Progress, Vector3};
+use hybridmap_planes::{PlaneMap, PlanesConfig, ScanSet, pipeline};
 use hybridmap_sim::SimConfig;
 use hybridmap_slam::{SlamConfig, SlamResult, run_slam};
 use hybridmap_topology::graph::{TopologicalMap, TopologyConfig, retain_rooms, topological_map};
@@ -51,9 +53,6 @@ pub struct MapConfig {
     pub topology: TopologyConfig,
     /// Rectangles refined by the 3D walls.
     pub refine: RefineConfig,
-    /// Wall candidates this long or longer mark wall cells (shorter ones are furniture
-    /// faces), metres.
-    pub hybrid_wall_min_length_m: f64,
 }
 
 impl Default for MapConfig {
@@ -70,7 +69,6 @@ impl Default for MapConfig {
             hybrid: HybridConfig::default(),
             topology: TopologyConfig::default(),
             refine: RefineConfig::default(),
-            hybrid_wall_min_length_m: 1.0,
         }
     }
 }
@@ -227,22 +225,15 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
         resolution_m: map_2d.resolution_m,
         origin: map_2d.origin,
     };
-    // Wall cells come from the points of walls, and of wall candidates long enough to be
-    // walls rather than the faces of furniture.
     let on_wall: Vec<Vec<bool>> = stops
         .iter()
         .map(|s| {
-            let mut wall_plane = vec![false; s.planes.planes.len()];
-            for v in wall_views.iter().filter(|v| v.stop == s.index) {
-                if !v.candidate || v.segment.length() >= cfg.hybrid_wall_min_length_m {
-                    wall_plane[v.plane] = true;
-                }
-            }
-            s.planes
-                .point_planes
+            let views: Vec<WallSegment> = wall_views
                 .iter()
-                .map(|&p| p >= 0 && wall_plane[p as usize])
-                .collect()
+                .filter(|v| v.stop == s.index)
+                .cloned()
+                .collect();
+            wall_points(&s.planes, &views, &cfg.walls)
         })
         .collect();
     let clouds: Vec<StopCloud> = stops
@@ -255,20 +246,14 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
             on_wall,
         })
         .collect();
+    // Table tops and shelves (their rooms come with the rooms); those in the band are
+    // obstacles whole, beyond their sampled points.
     let floor = merged_planes.floor_height_m.unwrap_or(0.0);
-    let footprints: Vec<Polygon2> = merged_planes
-        .planes
+    let mut places = places(&merged_planes, floor, |_| None);
+    let footprints: Vec<Polygon2> = places
         .iter()
-        .filter(|p| {
-            let height = p.centroid.z - floor;
-            matches!(p.label, PlaneLabel::Table | PlaneLabel::Shelf)
-                && height >= cfg.hybrid.band_m[0]
-                && height < cfg.hybrid.band_m[1]
-        })
-        .map(|p| {
-            let flat: Vec<Point2> = p.hull.iter().map(|v| Point2::new(v.x, v.y)).collect();
-            Polygon2::new(convex_hull(&flat))
-        })
+        .filter(|p| p.height_m >= cfg.hybrid.band_m[0] && p.height_m < cfg.hybrid.band_m[1])
+        .map(|p| p.outline.clone())
         .collect();
     let hybrid = hybrid_grid(frame, &map_2d.cells, &clouds, &footprints, &cfg.hybrid);
     let map_hybrid = OccupancyMap {
@@ -306,9 +291,10 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
     }
     lap("rooms and doors", &mut stage_s);
 
-    // 7. Places.
-    let room_of = |p: Point2| room_near(&segmentation, &frame, p, 1.0);
-    let places = places(&merged_planes, floor, room_of);
+    // 7. The places' rooms.
+    for p in &mut places {
+        p.room = room_near(&segmentation, &frame, p.centroid, 1.0);
+    }
     lap("places", &mut stage_s);
 
     Ok(HybridRun {

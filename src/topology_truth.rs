@@ -38,45 +38,41 @@ pub fn true_topology(world: &WorldTruth) -> (Vec<TrueRoom>, Vec<TrueDoor>) {
 
 /// The rooms (by their rectangles) and doors of a topological map, for scoring.
 pub fn found_topology(topology: &TopologicalMap) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
-    let rooms = topology
-        .rooms
-        .iter()
-        .map(|r| FoundRoom {
-            id: r.id,
-            rectangle: r.rectangle.polygon(),
-        })
-        .collect();
-    let doors = topology
-        .doors
-        .iter()
-        .map(|d| FoundDoor {
-            centre: d.segment.midpoint(),
-            rooms: d.rooms,
-        })
-        .collect();
-    (rooms, doors)
+    found(
+        topology.rooms.iter().map(|r| (r.id, r.rectangle.polygon())),
+        topology
+            .doors
+            .iter()
+            .map(|d| (d.segment.midpoint(), d.rooms)),
+    )
 }
 
 /// The rooms (by their rectangles) and doors of a `topology.json` as read back.
 pub fn found_in_file(file: &TopologyFile) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
     let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
-    let rooms = file
-        .rooms
-        .iter()
-        .map(|r| FoundRoom {
-            id: r.id,
-            rectangle: r.rectangle.polygon(),
-        })
-        .collect();
-    let doors = file
-        .doors
-        .iter()
-        .map(|d| FoundDoor {
-            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
-            rooms: d.rooms,
-        })
-        .collect();
-    (rooms, doors)
+    found(
+        file.rooms.iter().map(|r| (r.id, r.rectangle.polygon())),
+        file.doors.iter().map(|d| {
+            (
+                nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
+                d.rooms,
+            )
+        }),
+    )
+}
+
+fn found(
+    rooms: impl Iterator<Item = (u32, Polygon2)>,
+    doors: impl Iterator<Item = (Point2, [u32; 2])>,
+) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
+    (
+        rooms
+            .map(|(id, rectangle)| FoundRoom { id, rectangle })
+            .collect(),
+        doors
+            .map(|(centre, rooms)| FoundDoor { centre, rooms })
+            .collect(),
+    )
 }
 
 /// The corners of a rectangle, counter-clockwise.

@@ -49,7 +49,8 @@ pub struct WallRecall {
     pub recall: f64,
 }
 
-/// Samples the faces every `step_m` and counts the length where `occupied_near` holds.
+/// Samples the faces every `step_m` and counts the length where `occupied_near` holds;
+/// faces of non-finite length are left out.
 pub fn wall_recall(
     faces: &[Segment2],
     step_m: f64,
@@ -58,6 +59,10 @@ pub fn wall_recall(
     let (mut found, mut total) = (0.0, 0.0);
     for f in faces {
         let length = f.length();
+        // A face with a non-finite end (a broken truth file) has no length to sample.
+        if !length.is_finite() {
+            continue;
+        }
         let samples = (length / step_m).ceil().max(1.0) as usize;
         let piece = length / samples as f64;
         for k in 0..samples {

@@ -11,6 +11,8 @@
 //! must be seen from two stops (the table tops the planes found come in as footprints).
 
 use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2};
+use hybridmap_topology::evaluate::label_components;
+use hybridmap_topology::free_space::{for_each_neighbour4, for_each_neighbour8};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -188,8 +190,9 @@ pub fn hybrid_grid(
                 through_stops[l] += u32::from((e.through[i] >> l) & 1);
             }
         }
+        let planar_free = is_free(planar);
         if let Some(l) = planar_layer
-            && (0..20).contains(&planar)
+            && planar_free
         {
             through_stops[l] += 1;
         }
@@ -198,7 +201,6 @@ pub fn hybrid_grid(
         let hit = hit_stops.iter().any(|&h| h > 0);
         // Where the planar scans saw free space, one stop's glimpse is not enough: a thing
         // there must be seen from two stops (table tops come in as footprints).
-        let planar_free = (0..20).contains(&planar);
         let stops_hitting = evidence.iter().filter(|e| e.hit[i] != 0).count();
         let seen_once_over_free = planar_free && stops_hitting < 2;
         if hit && (contradicted || seen_once_over_free) {
@@ -250,27 +252,12 @@ impl HybridGrid {
             stack.push(start);
             while let Some(i) = stack.pop() {
                 blob.push(i);
-                let (c, r) = ((i % w) as i64, (i / w) as i64);
-                for (dc, dr) in [
-                    (-1, -1),
-                    (0, -1),
-                    (1, -1),
-                    (-1, 0),
-                    (1, 0),
-                    (-1, 1),
-                    (0, 1),
-                    (1, 1),
-                ] {
-                    let (x, y) = (c + dc, r + dr);
-                    if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
-                        continue;
-                    }
-                    let j = y as usize * w + x as usize;
+                for_each_neighbour8(i % w, i / w, w, h, |j| {
                     if !seen[j] && in_blob(self, j) {
                         seen[j] = true;
                         stack.push(j);
                     }
-                }
+                });
             }
             let rejected = blob.iter().filter(|&&i| seen_through[i]).count();
             if rejected as f64 >= fraction * blob.len() as f64 {
@@ -291,48 +278,53 @@ impl HybridGrid {
         let (w, h) = (self.frame.width, self.frame.height);
         let max_cells =
             (max_area_m2 / (self.frame.resolution_m * self.frame.resolution_m)) as usize;
-        let free = |c: i8| (0..65).contains(&c);
-        let mut seen = vec![false; w * h];
-        let mut component = Vec::new();
-        let mut stack = Vec::new();
-        for start in 0..w * h {
-            if seen[start] || !free(self.cells[start]) {
+        let free: Vec<bool> = self.cells.iter().map(|&c| is_free(c)).collect();
+        let (labels, count) = label_components(&free, w, h, 1);
+        let mut size = vec![0usize; count + 1];
+        let mut touches_added = vec![false; count + 1];
+        for (i, &l) in labels.iter().enumerate() {
+            if l == 0 {
                 continue;
             }
-            component.clear();
-            stack.push(start);
-            seen[start] = true;
-            let mut touches_added = false;
-            let mut small = true;
-            while let Some(i) = stack.pop() {
-                if small {
-                    component.push(i);
-                    small = component.len() <= max_cells;
-                }
-                let (c, r) = (i % w, i / w);
-                let neighbours = [
-                    (c > 0).then(|| i - 1),
-                    (c + 1 < w).then(|| i + 1),
-                    (r > 0).then(|| i - w),
-                    (r + 1 < h).then(|| i + w),
-                ];
-                for j in neighbours.into_iter().flatten() {
-                    if self.added[j] {
-                        touches_added = true;
-                    }
-                    if !seen[j] && free(self.cells[j]) {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
-                }
-            }
-            if small && touches_added {
-                for &i in &component {
-                    self.occupy(i);
-                }
+            size[l as usize] += 1;
+            for_each_neighbour4(i % w, i / w, w, h, |j| {
+                touches_added[l as usize] |= self.added[j];
+            });
+        }
+        for (i, &l) in labels.iter().enumerate() {
+            if l != 0 && size[l as usize] <= max_cells && touches_added[l as usize] {
+                self.occupy(i);
             }
         }
     }
+}
+
+/// Whether a ROS occupancy value is free (below map_server's free threshold, 0.196).
+fn is_free(cell: i8) -> bool {
+    (0..20).contains(&cell)
+}
+
+/// The parameters `[t0, t1]` (within `range`) of `origin + t dir` inside the box
+/// `[0, size.0] x [0, size.1]` (Liang–Barsky); `None` when it misses the box.
+fn clip_to_box(
+    origin: (f64, f64),
+    dir: (f64, f64),
+    size: (f64, f64),
+    range: (f64, f64),
+) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = range;
+    for (o, d, hi) in [(origin.0, dir.0, size.0), (origin.1, dir.1, size.1)] {
+        if d.abs() < 1e-12 {
+            if !(o >= 0.0 && o <= hi) {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((0.0 - o) / d, (hi - o) / d);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    (t0 < t1).then_some((t0, t1))
 }
 
 /// The cells of `frame` whose centres lie inside `polygon`.
@@ -437,6 +429,15 @@ fn stop_evidence(
             t1 = t1.min(a.max(b));
         }
         let (pc, pr) = frame.to_grid(Point2::new(x, y));
+        // Only the part over the grid: a stray far point must not make a long walk.
+        let Some((t0, t1)) = clip_to_box(
+            (sc, sr),
+            (pc - sc, pr - sr),
+            (frame.width as f64, frame.height as f64),
+            (t0, t1),
+        ) else {
+            continue;
+        };
         let end = frame.index_of_grid(pc, pr);
         let cells_long = ((pc - sc).hypot(pr - sr) * (t1 - t0)).max(0.0);
         let samples = (cells_long / step).ceil() as usize;

@@ -21,4 +21,4 @@ pub use hybrid_grid::{GridFrame, HybridConfig, HybridGrid, StopCloud, hybrid_gri
 pub use places::{Place, PlaceKind, places};
 pub use room_refinement::{RefineConfig, refine_rectangles};
 pub use stop_poses::pose_at;
-pub use walls::{FusedWall, WallConfig, WallSegment, fuse_walls, wall_segments};
+pub use walls::{FusedWall, WallConfig, WallSegment, fuse_walls, wall_points, wall_segments};

@@ -14,6 +14,10 @@ pub fn pose_at(trajectory: &[(f64, Pose2)], t: f64) -> Option<Pose2> {
         return Some(last.1);
     }
     let k = trajectory.partition_point(|(s, _)| *s <= t);
+    if k == 0 || k >= trajectory.len() {
+        // Not a number, or a trajectory out of order: the nearest end.
+        return Some(first.1);
+    }
     let ((t0, a), (t1, b)) = (trajectory[k - 1], trajectory[k]);
     let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
     Some(Pose2::new(
@@ -40,5 +44,6 @@ mod tests {
         assert_eq!(pose_at(&path, 0.0), Some(path[0].1));
         assert_eq!(pose_at(&path, 9.0), Some(path[1].1));
         assert_eq!(pose_at(&[], 1.0), None);
+        assert_eq!(pose_at(&path, f64::NAN), Some(path[0].1));
     }
 }

@@ -21,6 +21,9 @@ pub struct WallConfig {
     pub max_offset_m: f64,
     /// ...and they overlap or leave a gap of at most this along it, metres.
     pub max_gap_m: f64,
+    /// Wall candidates this long or longer mark wall cells in the hybrid grid (shorter ones
+    /// are the faces of furniture); walls always do, metres.
+    pub mark_min_length_m: f64,
 }
 
 impl Default for WallConfig {
@@ -31,6 +34,7 @@ impl Default for WallConfig {
             max_angle_rad: 5f64.to_radians(),
             max_offset_m: 0.08,
             max_gap_m: 0.3,
+            mark_min_length_m: 1.0,
         }
     }
 }
@@ -107,6 +111,25 @@ pub fn wall_segments(planes: &PlaneMap, stop: usize, config: &WallConfig) -> Vec
     out
 }
 
+/// For every point of a stop, whether it lies on a wall, or on a wall candidate at least
+/// [`WallConfig::mark_min_length_m`] long: the points that mark wall cells. `views` are the
+/// stop's wall traces (from [`wall_segments`] on `planes`).
+pub fn wall_points(planes: &PlaneMap, views: &[WallSegment], config: &WallConfig) -> Vec<bool> {
+    let mut marks = vec![false; planes.planes.len()];
+    for v in views {
+        if !v.candidate || v.segment.length() >= config.mark_min_length_m {
+            if let Some(m) = marks.get_mut(v.plane) {
+                *m = true;
+            }
+        }
+    }
+    planes
+        .point_planes
+        .iter()
+        .map(|&p| usize::try_from(p).is_ok_and(|p| marks.get(p).copied().unwrap_or(false)))
+        .collect()
+}
+
 /// A wall being fused: its line as a length-weighted sum, its span along the line.
 struct Cluster {
     /// Length-weighted sum of the unit normals.
@@ -129,13 +152,17 @@ impl Cluster {
         self.offset_sum / self.weight
     }
 
-    /// Span of the ends along the line.
-    fn span(&self) -> (f64, f64) {
+    /// The direction of the line.
+    fn along(&self) -> Vector2 {
         let n = self.normal();
-        let along = Vector2::new(-n.y, n.x);
+        Vector2::new(-n.y, n.x)
+    }
+
+    /// Span of the ends along `along`.
+    fn span_along(&self, along: &Vector2) -> (f64, f64) {
         self.ends
             .iter()
-            .map(|p| p.coords.dot(&along))
+            .map(|p| p.coords.dot(along))
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
                 (a.min(s), b.max(s))
             })
@@ -166,29 +193,22 @@ impl Cluster {
         {
             return false;
         }
-        let along = Vector2::new(-n.y, n.x);
-        let (a0, a1) = self.span();
-        let (b0, b1) = other
-            .ends
-            .iter()
-            .map(|p| p.coords.dot(&along))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
-                (a.min(s), b.max(s))
-            });
+        let along = self.along();
+        let (a0, a1) = self.span_along(&along);
+        let (b0, b1) = other.span_along(&along);
         b0 <= a1 + config.max_gap_m && a0 <= b1 + config.max_gap_m
     }
 
     fn into_wall(self) -> FusedWall {
-        let n = self.normal();
-        let along = Vector2::new(-n.y, n.x);
-        let (lo, hi) = self.span();
-        let base = n * self.offset();
+        let along = self.along();
+        let (lo, hi) = self.span_along(&along);
+        let base = self.normal() * self.offset();
         FusedWall {
             segment: Segment2::new(
                 Point2::from(base + along * lo),
                 Point2::from(base + along * hi),
             ),
-            normal: n,
+            normal: self.normal(),
             candidate: self.candidate,
             stops: self.stops,
         }

@@ -169,13 +169,7 @@ impl FreeSpace {
 
 /// Calls `f` with the index of each of the up to 8 neighbours of cell `(c, r)`.
 #[inline]
-pub(crate) fn for_each_neighbour8(
-    c: usize,
-    r: usize,
-    w: usize,
-    h: usize,
-    mut f: impl FnMut(usize),
-) {
+pub fn for_each_neighbour8(c: usize, r: usize, w: usize, h: usize, mut f: impl FnMut(usize)) {
     let c0 = c.saturating_sub(1);
     let c1 = (c + 1).min(w - 1);
     let r0 = r.saturating_sub(1);
@@ -191,13 +185,7 @@ pub(crate) fn for_each_neighbour8(
 
 /// Calls `f` with the index of each of the up to 4 edge neighbours of cell `(c, r)`.
 #[inline]
-pub(crate) fn for_each_neighbour4(
-    c: usize,
-    r: usize,
-    w: usize,
-    h: usize,
-    mut f: impl FnMut(usize),
-) {
+pub fn for_each_neighbour4(c: usize, r: usize, w: usize, h: usize, mut f: impl FnMut(usize)) {
     if c > 0 {
         f(r * w + c - 1);
     }
