@@ -4,7 +4,8 @@
 # (against their published corrected poses). Release build; prints one table.
 #
 # Usage: bench/slam.sh [RUNS]     RUNS = repetitions on the office log for the median (default 3)
-# Environment: PEER=0 skips MRPT; LOGS="office intel" restricts the logs.
+# Environment: PEER=0 skips MRPT; LOGS="office intel" restricts the logs; WALLS=1 turns on
+# the wall-based pose correction ([walls] enabled = true) for hybridmap.
 # The peer needs `apt-get install -y mrpt-apps libmrpt-dev` (see bench/mrpt/README.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,6 +16,11 @@ data=../shared/data/laser2d
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 peer=${PEER:-1}
+extra=()
+if [ "${WALLS:-0}" = 1 ]; then
+  printf '[walls]\nenabled = true\n' >"$work/walls.toml"
+  extra=(--config "$work/walls.toml")
+fi
 if [ "$peer" = 1 ] && ! command -v rbpf-slam >/dev/null; then
   echo "note: rbpf-slam not installed (apt-get install -y mrpt-apps libmrpt-dev): peer skipped"
   peer=0
@@ -47,7 +53,7 @@ for name in $logs; do
   reps=1; [ "$name" = office ] && reps=$runs
   walls=(); rss=0
   for i in $(seq 1 "$reps"); do
-    /usr/bin/time -f '%e %M' -o "$work/t" "$bin" slam "$log" --out "$work/hm_$name" --resolution "${RES[$name]}" >"$work/out" 2>/dev/null
+    /usr/bin/time -f '%e %M' -o "$work/t" "$bin" slam "$log" --out "$work/hm_$name" --resolution "${RES[$name]}" "${extra[@]}" >"$work/out" 2>/dev/null
     read -r w r <"$work/t"; walls+=("$w"); rss=$r
   done
   wall=$(printf '%s\n' "${walls[@]}" | median)
