@@ -103,6 +103,20 @@ pub fn run(args: &Args) -> Result<()> {
             s.walls, s.wall_corrections, s.updates
         );
     }
+    if cfg.graph.enabled {
+        let g = &s.graph;
+        if g.kept_filter_path {
+            println!(
+                "pose graph   {} loop closures of {} candidates agree with the filter's path: kept",
+                g.loop_closures, g.loop_candidates
+            );
+        } else {
+            println!(
+                "pose graph   {} loop closures of {} candidates; path optimized in {} iterations",
+                g.loop_closures, g.loop_candidates, g.iterations
+            );
+        }
+    }
     println!(
         "map memory   {:.1} MiB of tiles over all particles",
         s.map_bytes as f64 / (1 << 20) as f64

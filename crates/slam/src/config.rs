@@ -1,5 +1,6 @@
 //! Settings of the filter, with defaults that need no tuning for indoor laser logs.
 
+use crate::graph_refinement::GraphConfig;
 use crate::wall_correction::WallCorrectionConfig;
 use serde::{Deserialize, Serialize};
 
@@ -53,6 +54,8 @@ pub struct SlamConfig {
     pub refine_trajectory: bool,
     /// Pose correction by the walls seen so far.
     pub walls: WallCorrectionConfig,
+    /// Refinement of the best path by a pose graph with loop closures.
+    pub graph: GraphConfig,
 }
 
 impl Default for SlamConfig {
@@ -67,7 +70,7 @@ impl Default for SlamConfig {
             max_range_m: 20.0,
             alpha_rot_rot: 0.05,
             alpha_rot_trans: 0.05,
-            alpha_trans_trans: 0.05,
+            alpha_trans_trans: 0.02,
             alpha_trans_rot: 0.02,
             match_sigma_m: 0.05,
             likelihood_sigma_m: 0.075,
@@ -80,6 +83,7 @@ impl Default for SlamConfig {
             occupied_ratio: 0.25,
             refine_trajectory: false,
             walls: WallCorrectionConfig::default(),
+            graph: GraphConfig::default(),
         }
     }
 }

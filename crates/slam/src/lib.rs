@@ -14,16 +14,19 @@
 //! neither has written since, so a hundred particles cost little more than one.
 
 mod config;
+mod graph_refinement;
 mod grid;
 mod motion_model;
 mod observation;
 mod particle_filter;
 mod path;
 mod pipeline;
+pub mod pose_graph;
 mod scan_matcher;
 pub mod wall_correction;
 
 pub use config::SlamConfig;
+pub use graph_refinement::{GraphConfig, GraphStats};
 pub use grid::{Cell, Grid};
 pub use observation::{Observation, RangeScan, ScanPoints};
 pub use pipeline::{SlamError, SlamResult, SlamStats, run_slam};

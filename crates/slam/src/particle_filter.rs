@@ -49,7 +49,7 @@ fn stream(seed: u64, update: usize, particle: usize) -> ChaCha8Rng {
 }
 
 /// Records the beams in a map, seen from `pose`.
-fn integrate(map: &mut Grid, pose: &Pose2, beams: &ScanPoints) {
+pub(crate) fn integrate(map: &mut Grid, pose: &Pose2, beams: &ScanPoints) {
     if beams.is_empty() {
         return;
     }

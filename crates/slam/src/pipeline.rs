@@ -1,9 +1,11 @@
 //! The SLAM pipeline over a whole log.
 
 use crate::config::SlamConfig;
+use crate::graph_refinement::{self, GraphStats};
 use crate::grid::Grid;
 use crate::observation::{Observation, RangeScan};
 use crate::particle_filter::ParticleFilter;
+use crate::particle_filter::integrate;
 use crate::{path, scan_matcher};
 use hybridmap_geometry::{Pose2, Progress, angle_diff};
 use rayon::prelude::*;
@@ -34,6 +36,8 @@ pub struct SlamStats {
     pub wall_corrections: usize,
     /// Walls mapped by the wall correction.
     pub walls: usize,
+    /// The pose graph's figures (zero when it is off).
+    pub graph: GraphStats,
 }
 
 /// The result: the best particle's map and path.
@@ -70,6 +74,8 @@ pub fn run_slam(
 
     // (scan index, odometry pose) of every update.
     let mut updates: Vec<(usize, Pose2)> = Vec::new();
+    // What each update saw, for the pose graph.
+    let mut observations: Vec<Observation> = Vec::new();
     let mut last_secondary: Option<usize> = None;
     for (i, scan) in scans.iter().enumerate() {
         if i % 256 == 0 {
@@ -111,11 +117,32 @@ pub fn run_slam(
         let from = updates.last().map_or(scan.odom_pose, |(_, o)| *o);
         filter.update(&from, &scan.odom_pose, &obs);
         updates.push((i, scan.odom_pose));
+        if cfg.graph.enabled {
+            observations.push(obs);
+        }
     }
 
     let best = filter.best();
-    let best_path = path::collect(&best.path);
-    let map = best.map.clone();
+    let mut best_path = path::collect(&best.path);
+    let mut map = best.map.clone();
+    let mut graph_stats = GraphStats::default();
+    if cfg.graph.enabled && best_path.len() == updates.len() {
+        progress.stage("pose graph", 1);
+        let poses: Vec<Pose2> = best_path.iter().map(|p| p.1).collect();
+        let odometry: Vec<Pose2> = updates.iter().map(|u| u.1).collect();
+        let (refined, s) = graph_refinement::refine(&poses, &odometry, &observations, cfg);
+        graph_stats = s;
+        if !s.kept_filter_path {
+            map = Grid::new(cfg.resolution_m);
+            for (pose, obs) in refined.iter().zip(&observations) {
+                integrate(&mut map, pose, &obs.beams);
+            }
+            for (p, r) in best_path.iter_mut().zip(refined) {
+                p.1 = r;
+            }
+        }
+        progress.advance(1);
+    }
     let stats = SlamStats {
         scans: scans.len(),
         updates: filter.updates,
@@ -123,6 +150,7 @@ pub fn run_slam(
         map_bytes: filter.map_memory_bytes(),
         wall_corrections: filter.wall_corrections,
         walls: filter.walls.walls.len(),
+        graph: graph_stats,
     };
 
     // Every primary scan: the pose of the last update before it, moved on by odometry.
