@@ -10,6 +10,10 @@
 //! 4. integrate the front and rear scans into its map by ray casting;
 //! 5. resample when the effective sample size falls below a threshold.
 //!
+//! After the last update, loop closures are searched for along the best particle's path;
+//! where they disagree with it, a pose graph of odometry, the filter's steps and the loop
+//! closures is optimized and the map rebuilt from it ([`GraphConfig`]).
+//!
 //! Maps are tiled and copy-on-write: particles that share an ancestor share every tile
 //! neither has written since, so a hundred particles cost little more than one.
 
