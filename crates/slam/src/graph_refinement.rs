@@ -92,8 +92,6 @@ impl Default for GraphConfig {
 /// Figures of the refinement.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct GraphStats {
-    /// Consecutive updates whose scans matched.
-    pub sequential_matches: usize,
     /// Loop closure candidates tried.
     pub loop_candidates: usize,
     /// Loop closures kept.
@@ -288,7 +286,6 @@ pub(crate) fn refine(
             robust: false,
         });
         let step = path[k - 1].delta_to(&path[k]);
-        stats.sequential_matches += 1;
         constraints.push(Constraint {
             from: k - 1,
             to: k,
@@ -521,8 +518,8 @@ mod tests {
         for _ in 0..2 {
             for k in 0..4 {
                 let (a, b) = (corners[k], corners[(k + 1) % 4]);
-                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-                let steps = ((dx as f64).hypot(dy) / 0.3).round() as usize;
+                let (dx, dy): (f64, f64) = (b.0 - a.0, b.1 - a.1);
+                let steps = (dx.hypot(dy) / 0.3).round() as usize;
                 for s in 0..steps {
                     let t = s as f64 / steps as f64;
                     poses.push(Pose2::new(a.0 + t * dx, a.1 + t * dy, dy.atan2(dx)));
