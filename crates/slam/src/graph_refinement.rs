@@ -161,19 +161,7 @@ fn submap(
             })
         })
         .collect();
-    let Some(first) = ends.first() else {
-        return grid;
-    };
-    let (mut lo, mut hi) = (
-        grid.cell_of(first.0, first.1),
-        grid.cell_of(first.0, first.1),
-    );
-    for e in &ends {
-        let c = grid.cell_of(e.0, e.1);
-        lo = (lo.0.min(c.0), lo.1.min(c.1));
-        hi = (hi.0.max(c.0), hi.1.max(c.1));
-    }
-    grid.reserve(lo, hi);
+    grid.reserve_covering(ends.iter().copied());
     for e in ends {
         grid.integrate_beam(e, e, true);
     }
@@ -231,10 +219,7 @@ fn coarse_start(
     (reach_m, reach_rad): (f64, f64),
     cfg: &SlamConfig,
 ) -> Pose2 {
-    let sparse = ScanPoints {
-        origins: obs.matched.origins.iter().step_by(4).copied().collect(),
-        ends: obs.matched.ends.iter().step_by(4).copied().collect(),
-    };
+    let sparse = obs.matched.every(4);
     const STEPS: i32 = 4;
     let mut start = *guess;
     let mut best = f64::NEG_INFINITY;
@@ -547,11 +532,16 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
+    /// The tour, what it saw, and the default settings.
+    fn scene() -> (Vec<Pose2>, Vec<Observation>, SlamConfig) {
+        let truth = tour();
+        let obs = truth.iter().map(observe).collect();
+        (truth, obs, SlamConfig::default())
+    }
+
     #[test]
     fn a_drifted_path_is_pulled_back_by_its_loop_closures() {
-        let truth = tour();
-        let obs: Vec<Observation> = truth.iter().map(observe).collect();
-        let cfg = SlamConfig::default();
+        let (truth, obs, cfg) = scene();
         let path = drifted(&truth, 0.0006);
         let odometry = drifted(&truth, 0.0012);
         let before = worst_error(&path, &truth);
@@ -568,9 +558,7 @@ mod tests {
 
     #[test]
     fn a_consistent_path_is_kept() {
-        let truth = tour();
-        let obs: Vec<Observation> = truth.iter().map(observe).collect();
-        let cfg = SlamConfig::default();
+        let (truth, obs, cfg) = scene();
         let odometry = drifted(&truth, 0.002);
         let (refined, stats) = refine(&truth, &odometry, &obs, &cfg);
         assert!(stats.kept_filter_path, "{stats:?}");

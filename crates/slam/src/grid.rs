@@ -130,6 +130,24 @@ impl Grid {
         (x + cell.mean_x as f64 * k, y + cell.mean_y as f64 * k)
     }
 
+    /// Makes the grid cover every one of `points` (metres), keeping its contents.
+    pub fn reserve_covering(&mut self, points: impl IntoIterator<Item = (f64, f64)>) {
+        let mut bounds: Option<((i32, i32), (i32, i32))> = None;
+        for (x, y) in points {
+            let c = self.cell_of(x, y);
+            bounds = Some(match bounds {
+                None => (c, c),
+                Some((lo, hi)) => (
+                    (lo.0.min(c.0), lo.1.min(c.1)),
+                    (hi.0.max(c.0), hi.1.max(c.1)),
+                ),
+            });
+        }
+        if let Some((lo, hi)) = bounds {
+            self.reserve(lo, hi);
+        }
+    }
+
     /// Makes the grid cover the cells from `lo` to `hi` (inclusive), keeping its contents.
     pub fn reserve(&mut self, lo: (i32, i32), hi: (i32, i32)) {
         let floor_tile = |v: i32| v.div_euclid(TILE) * TILE;

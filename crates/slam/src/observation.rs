@@ -43,6 +43,15 @@ impl ScanPoints {
     pub fn is_empty(&self) -> bool {
         self.ends.is_empty()
     }
+
+    /// Every `step`-th beam, from the first.
+    pub fn every(&self, step: usize) -> ScanPoints {
+        let step = step.max(1);
+        ScanPoints {
+            origins: self.origins.iter().step_by(step).copied().collect(),
+            ends: self.ends.iter().step_by(step).copied().collect(),
+        }
+    }
 }
 
 /// What one filter update sees: all beams for the map, and a subset for matching.
@@ -93,10 +102,7 @@ impl Observation {
         let step = (beams.len() as f64 / match_beams.max(1) as f64)
             .round()
             .max(1.0) as usize;
-        let matched = ScanPoints {
-            origins: beams.origins.iter().step_by(step).copied().collect(),
-            ends: beams.ends.iter().step_by(step).copied().collect(),
-        };
+        let matched = beams.every(step);
         Observation { beams, matched }
     }
 }

@@ -53,7 +53,6 @@ pub(crate) fn integrate(map: &mut Grid, pose: &Pose2, beams: &ScanPoints) {
     if beams.is_empty() {
         return;
     }
-    let (mut lo, mut hi) = (map.cell_of(pose.x, pose.y), map.cell_of(pose.x, pose.y));
     let world: Vec<((f64, f64), (f64, f64))> = beams
         .origins
         .iter()
@@ -63,12 +62,7 @@ pub(crate) fn integrate(map: &mut Grid, pose: &Pose2, beams: &ScanPoints) {
             ((a.x, a.y), (b.x, b.y))
         })
         .collect();
-    for (_, b) in &world {
-        let c = map.cell_of(b.0, b.1);
-        lo = (lo.0.min(c.0), lo.1.min(c.1));
-        hi = (hi.0.max(c.0), hi.1.max(c.1));
-    }
-    map.reserve(lo, hi);
+    map.reserve_covering(std::iter::once((pose.x, pose.y)).chain(world.iter().map(|w| w.1)));
     for (a, b) in world {
         map.integrate_beam(a, b, true);
     }

@@ -109,8 +109,7 @@ impl PoseGraph {
         self.constraints
             .iter()
             .map(|c| {
-                let (e, _, _) = error_and_jacobians(c, &self.poses[c.from], &self.poses[c.to]);
-                let chi2 = (e.transpose() * c.information * e)[0];
+                let chi2 = self.chi2(c);
                 if c.robust && chi2 > HUBER_K * HUBER_K {
                     2.0 * HUBER_K * chi2.sqrt() - HUBER_K * HUBER_K
                 } else {

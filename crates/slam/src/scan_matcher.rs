@@ -95,10 +95,7 @@ pub fn fit(grid: &Grid, pose: &Pose2, points: &ScanPoints, cfg: &SlamConfig) -> 
 /// improvement, and halves the steps when none improves, `match_refinements` times. The
 /// large steps use every other beam; the last two refinements use them all.
 pub fn optimize(grid: &Grid, guess: &Pose2, points: &ScanPoints, cfg: &SlamConfig) -> (Pose2, Fit) {
-    let coarse = ScanPoints {
-        origins: points.origins.iter().step_by(2).copied().collect(),
-        ends: points.ends.iter().step_by(2).copied().collect(),
-    };
+    let coarse = points.every(2);
     let fine_from = cfg.match_refinements.saturating_sub(2);
     let mut pose = *guess;
     let mut beams = if fine_from > 0 { &coarse } else { points };
