@@ -8,8 +8,8 @@ use crate::world_json::WorldTruth;
 use hybridmap_formats::{FormatError, Location, read_cloud};
 use hybridmap_geometry::{Point2, Polygon2, Pose2};
 use hybridmap_planes::evaluate::{
-    Detection, LabelAccuracy, RectangleErrors, TruthPlanes, detection, rectangle_errors,
-    true_room_rectangle,
+    Detection, LabelAccuracy, Mismatch, RectangleErrors, TruthPlanes, detection, mismatches,
+    rectangle_errors, true_room_rectangle,
 };
 use hybridmap_planes::{PlaneLabel, PlaneMap, RoomRectangle};
 use hybridmap_world::{SurfaceLabel, SurfaceLabel as L};
@@ -41,6 +41,10 @@ pub struct Evaluation {
     pub min_points: usize,
     /// Hoover et al.: correct detections, precision and recall.
     pub detection: Detection,
+    /// The counted truth planes not detected, each with the found plane it overlaps most.
+    pub missed: Vec<MissedPlane>,
+    /// The counted found planes that are no correct detection.
+    pub spurious: Vec<Mismatch>,
     /// Label accuracy on floor, ceiling, wall and table points.
     pub labels: LabelAccuracy,
     /// `labels`, all four classes together.
@@ -53,6 +57,18 @@ pub struct Evaluation {
     pub room_found: Option<RoomRectangle>,
     /// How far apart they are.
     pub room_errors: Option<RectangleErrors>,
+}
+
+/// A truth plane not detected.
+#[derive(Debug, Clone, Serialize)]
+pub struct MissedPlane {
+    /// Its overlap with the found planes.
+    #[serde(flatten)]
+    pub overlap: Mismatch,
+    /// Its label.
+    pub label: SurfaceLabel,
+    /// The world surfaces it is made of.
+    pub surfaces: Vec<u32>,
 }
 
 /// Loads the truth of the selected stops of the run `index_path` belongs to.
@@ -117,6 +133,17 @@ pub fn evaluate(map: &PlaneMap, truth: &StopTruth) -> Evaluation {
     let planes = TruthPlanes::new(&truth.world.surfaces);
     let truth_planes = planes.of_points(&truth.surfaces);
     let detection = detection(&map.point_planes, &truth_planes, MIN_POINTS, OVERLAP);
+    let (missed, spurious) = mismatches(&map.point_planes, &truth_planes, MIN_POINTS, OVERLAP);
+    let missed = missed
+        .into_iter()
+        .map(|m| MissedPlane {
+            overlap: m,
+            label: planes.labels[m.id as usize],
+            surfaces: (0..planes.of_surface.len() as u32)
+                .filter(|&s| planes.of_surface[s as usize] == m.id as usize)
+                .collect(),
+        })
+        .collect();
     let found: Vec<Option<PlaneLabel>> = map
         .point_planes
         .iter()
@@ -146,6 +173,8 @@ pub fn evaluate(map: &PlaneMap, truth: &StopTruth) -> Evaluation {
     Evaluation {
         min_points: MIN_POINTS,
         detection,
+        missed,
+        spurious,
         label_accuracy: labels.overall(),
         labels,
         room: truth.room.map(|(id, _)| id),

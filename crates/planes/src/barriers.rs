@@ -12,6 +12,10 @@ use hybridmap_geometry::Plane;
 /// Most points of a region looked at to judge how it lies to another plane.
 const SAMPLE_POINTS: usize = 1000;
 
+/// Points of a region within reach of a plane that make it reach the plane, whatever its
+/// size (fewer may be strays).
+const MIN_REACHING_POINTS: usize = 10;
+
 /// A stride through `region`'s points that visits at most [`SAMPLE_POINTS`] of them.
 fn sample<'a>(
     points: &'a [[f32; 3]],
@@ -60,9 +64,22 @@ pub fn crosses(
         .map(|p| distance(plane, &p))
         .collect();
     let near = s.iter().filter(|d| d.abs() <= cfg.barrier_reach_m).count();
-    near >= 3
-        && near as f64 >= 0.005 * s.len() as f64
-        && quantile(&mut s, 0.98) - quantile(&mut s, 0.02) >= cfg.barrier_depth_m
+    let deep = quantile(&mut s, 0.98) - quantile(&mut s, 0.02) >= cfg.barrier_depth_m;
+    if !deep {
+        return false;
+    }
+    if near >= 3 && near as f64 >= 0.005 * s.len() as f64 {
+        return true;
+    }
+    // A long wall seen at a grazing angle towards its end has few points there, too few
+    // for the sample: count them all.
+    region
+        .members
+        .iter()
+        .filter(|&&i| distance(plane, &point(&points[i as usize])).abs() <= cfg.barrier_reach_m)
+        .take(MIN_REACHING_POINTS)
+        .count()
+        >= MIN_REACHING_POINTS
 }
 
 /// Draws the barriers of the coplanar crossing regions `large` on the raster, along the
@@ -87,16 +104,10 @@ pub fn mark_barriers(
     }
     let x0 = (other_plane.normal.cross(&l) * plane.d + l.cross(&plane.normal) * other_plane.d) / l2;
     let dir = l / l2.sqrt();
-    // Each region's extent along the line, leaving out the extreme 0.5% at either end.
+    // Each region's extent along the line, without stray points beyond a gap.
     let mut spans: Vec<(f64, f64)> = large
         .iter()
-        .map(|&r| {
-            let mut t: Vec<f64> = sample(points, &regions[r])
-                .map(|p| dir.dot(&(p.coords - x0)))
-                .collect();
-            (quantile(&mut t, 0.005), quantile(&mut t, 0.995))
-        })
-        .filter(|(t0, t1)| t0.is_finite() && t1.is_finite())
+        .filter_map(|&r| span_along(points, &regions[r], &x0, &dir))
         .collect();
     spans.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut joined: Vec<(f64, f64)> = Vec::new();
@@ -111,6 +122,91 @@ pub fn mark_barriers(
         let pa = nalgebra::Point3::from(x0 + dir * (t0 - pad));
         let pb = nalgebra::Point3::from(x0 + dir * (t1 + pad));
         let (qa, qb) = (grid.basis.coords_of(&pa), grid.basis.coords_of(&pb));
-        grid.mark_barrier(&qa, &qb, true, cfg.barrier_extension_m);
+        // Three cells wide: the foot of a wall, within the plane's band, must not make a
+        // path of occupied cells along its side of the line.
+        let Some(across) = (qb - qa).try_normalize(1e-12) else {
+            continue;
+        };
+        let across = nalgebra::Vector2::new(-across.y, across.x) * grid.cell_m;
+        for k in [-1.0, 0.0, 1.0] {
+            let shift = across * k;
+            grid.mark_barrier(&(qa + shift), &(qb + shift), true, cfg.barrier_extension_m);
+        }
+    }
+}
+
+/// Bins of the histogram that finds a region's extent along a line, metres.
+const SPAN_BIN_M: f64 = 0.1;
+/// Empty stretch along the line beyond which points are strays, metres.
+const SPAN_GAP_M: f64 = 1.0;
+/// Most bins of that histogram.
+const MAX_SPAN_BINS: usize = 4096;
+
+/// The extent of `region`'s points along the line `x0 + t dir`: from its fullest stretch
+/// outwards, up to the first empty stretch longer than [`SPAN_GAP_M`]. All points count, as a
+/// long wall seen at a grazing angle has only few towards its far end; `None` without points.
+fn span_along(
+    points: &[[f32; 3]],
+    region: &RegionInfo,
+    x0: &nalgebra::Vector3<f64>,
+    dir: &nalgebra::Vector3<f64>,
+) -> Option<(f64, f64)> {
+    let t = |i: &u32| dir.dot(&(point(&points[*i as usize]).coords - x0));
+    let (lo, hi) = region
+        .members
+        .iter()
+        .map(t)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let bin_m = SPAN_BIN_M.max((hi - lo) / MAX_SPAN_BINS as f64);
+    let bins = ((hi - lo) / bin_m) as usize + 1;
+    let mut counts = vec![0u32; bins];
+    for v in region.members.iter().map(t) {
+        counts[(((v - lo) / bin_m) as usize).min(bins - 1)] += 1;
+    }
+    let fullest = (0..bins).max_by_key(|&b| (counts[b], std::cmp::Reverse(b)))?;
+    let gap = (SPAN_GAP_M / bin_m).ceil() as usize;
+    let reach = |step: isize| {
+        let (mut last, mut empty, mut b) = (fullest, 0usize, fullest as isize);
+        loop {
+            b += step;
+            if b < 0 || b as usize >= bins || empty > gap {
+                return last;
+            }
+            if counts[b as usize] > 0 {
+                last = b as usize;
+                empty = 0;
+            } else {
+                empty += 1;
+            }
+        }
+    };
+    let (first, last) = (reach(-1), reach(1));
+    Some((lo + first as f64 * bin_m, lo + (last + 1) as f64 * bin_m))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn span_follows_sparse_ends_but_not_strays() {
+        // A wall along x: dense from 0 to 4 m, sparse (every 0.3 m) on to 9 m, and one stray
+        // point at 12 m.
+        let mut points: Vec<[f32; 3]> = (0..4000).map(|i| [i as f32 * 0.001, 0.0, 1.0]).collect();
+        points.extend((0..17).map(|i| [4.0 + i as f32 * 0.3, 0.0, 1.0]));
+        points.push([12.0, 0.0, 1.0]);
+        points.push([0.0, 0.0, 2.0]);
+        let members = (0..points.len() as u32).collect();
+        let region = RegionInfo::new(&points, members).expect("a plane");
+        let x0 = nalgebra::Vector3::zeros();
+        let dir = nalgebra::Vector3::x();
+        let (t0, t1) = span_along(&points, &region, &x0, &dir).expect("a span");
+        assert!(t0.abs() < 0.11, "{t0}");
+        assert!((t1 - 8.9).abs() < 0.15, "{t1}");
     }
 }

@@ -36,6 +36,9 @@ pub struct PlanesConfig {
     pub merge_angle_deg: f64,
     /// Coplanar merge: most distance of each region's centroid from the other's plane.
     pub merge_offset_m: f64,
+    /// Coplanar merge: points of no region within `inlier_m` of a surface's plane join the
+    /// surface when the raster connects them to it (the sparse far parts of a floor).
+    pub adopt_loose_points: bool,
     /// Raster on a plane that decides what is one surface: cell edge.
     pub surface_grid_m: f64,
     /// A crossing plane separates surfaces of a plane when it extends at least this far
@@ -94,6 +97,7 @@ impl Default for PlanesConfig {
             min_plane_points: 60,
             merge_angle_deg: 4.0,
             merge_offset_m: 0.04,
+            adopt_loose_points: true,
             surface_grid_m: 0.05,
             barrier_depth_m: 1.0,
             barrier_reach_m: 0.3,

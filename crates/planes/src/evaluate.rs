@@ -146,6 +146,84 @@ pub fn detection(found: &[i32], truth: &[i32], min_points: usize, overlap: f64) 
     }
 }
 
+/// A counted plane that is not part of a correct detection, and the plane of the other set
+/// it overlaps most.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Mismatch {
+    /// Its id (a found plane's id, or a truth plane's index).
+    pub id: i32,
+    /// Its points.
+    pub points: usize,
+    /// The plane of the other set sharing most of its points (-1: none).
+    pub best: i32,
+    /// The share of its points on `best`.
+    pub share_of_self: f64,
+    /// The share of `best`'s points on it.
+    pub share_of_best: f64,
+}
+
+/// The counted truth planes missed and the counted found planes that match none, each with
+/// its best partner: what keeps recall and precision below 1.
+pub fn mismatches(
+    found: &[i32],
+    truth: &[i32],
+    min_points: usize,
+    overlap: f64,
+) -> (Vec<Mismatch>, Vec<Mismatch>) {
+    let mut found_size: BTreeMap<i32, usize> = BTreeMap::new();
+    let mut truth_size: BTreeMap<i32, usize> = BTreeMap::new();
+    let mut both: BTreeMap<(i32, i32), usize> = BTreeMap::new();
+    for (&f, &t) in found.iter().zip(truth) {
+        if f >= 0 {
+            *found_size.entry(f).or_default() += 1;
+        }
+        if t >= 0 {
+            *truth_size.entry(t).or_default() += 1;
+        }
+        if f >= 0 && t >= 0 {
+            *both.entry((f, t)).or_default() += 1;
+        }
+    }
+    let correct = |f: i32, t: i32, n: usize| {
+        n as f64 >= overlap * found_size[&f] as f64 && n as f64 >= overlap * truth_size[&t] as f64
+    };
+    let side = |sizes: &BTreeMap<i32, usize>, others: &BTreeMap<i32, usize>, found_side: bool| {
+        sizes
+            .iter()
+            .filter(|&(_, &n)| n >= min_points)
+            .filter_map(|(&id, &n)| {
+                let pairs = both.iter().filter_map(|(&(f, t), &k)| {
+                    let (me, other) = if found_side { (f, t) } else { (t, f) };
+                    (me == id).then_some((other, k))
+                });
+                let mut best = (-1, 0usize);
+                for (other, k) in pairs {
+                    let (f, t) = if found_side { (id, other) } else { (other, id) };
+                    if others[&other] >= min_points && correct(f, t, k) {
+                        return None;
+                    }
+                    if k > best.1 {
+                        best = (other, k);
+                    }
+                }
+                Some(Mismatch {
+                    id,
+                    points: n,
+                    best: best.0,
+                    share_of_self: best.1 as f64 / n as f64,
+                    share_of_best: others
+                        .get(&best.0)
+                        .map_or(0.0, |&m| best.1 as f64 / m as f64),
+                })
+            })
+            .collect::<Vec<_>>()
+    };
+    (
+        side(&truth_size, &found_size, false),
+        side(&found_size, &truth_size, true),
+    )
+}
+
 /// Points of one true class and how many carry the right label.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ClassScore {

@@ -71,7 +71,14 @@ pub fn merge_coplanar(
         .into_par_iter()
         .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
         .collect();
+    let loose: Vec<u32> = (0..set.points.len() as u32)
+        .filter(|&i| {
+            region_of[i as usize] == u32::MAX
+                && set.points[i as usize].iter().all(|v| v.is_finite())
+        })
+        .collect();
     let context = Context {
+        loose: &loose,
         set,
         scan_boxes,
         beams: &beams,
@@ -80,11 +87,39 @@ pub fn merge_coplanar(
         region_of: &region_of,
         cfg,
     };
-    let split: Vec<Vec<Vec<u32>>> = (0..groups.len())
+    let split: Vec<Vec<Surface>> = (0..groups.len())
         .into_par_iter()
         .map(|g| context.surfaces_of_group(g))
         .collect();
-    split.into_iter().flatten().collect()
+    let mut surfaces: Vec<Surface> = split.into_iter().flatten().collect();
+    // A point near two planes (where a floor meets a wall) goes to the nearer one.
+    let mut claim: Vec<(f32, u32)> = vec![(f32::INFINITY, u32::MAX); set.points.len()];
+    for (k, s) in surfaces.iter().enumerate() {
+        for &(i, d) in &s.adopted {
+            let c = &mut claim[i as usize];
+            if d < c.0 {
+                *c = (d, k as u32);
+            }
+        }
+    }
+    for (k, s) in surfaces.iter_mut().enumerate() {
+        let adopted = std::mem::take(&mut s.adopted);
+        s.members.extend(
+            adopted
+                .into_iter()
+                .filter(|&(i, _)| claim[i as usize].1 == k as u32)
+                .map(|(i, _)| i),
+        );
+        s.members.sort_unstable();
+    }
+    surfaces.into_iter().map(|s| s.members).collect()
+}
+
+/// A surface of one coplanar group: the points of its regions, and the points of no region
+/// it adopted with their distance from its plane.
+struct Surface {
+    members: Vec<u32>,
+    adopted: Vec<(u32, f32)>,
 }
 
 /// What every group's split needs.
@@ -97,6 +132,8 @@ struct Context<'a> {
     groups: &'a [Vec<usize>],
     /// The region of each point (`u32::MAX`: none).
     region_of: &'a [u32],
+    /// The finite points of no region.
+    loose: &'a [u32],
     cfg: &'a PlanesConfig,
 }
 
@@ -141,7 +178,7 @@ pub fn coplanar_groups(regions: &[RegionInfo], cfg: &PlanesConfig) -> Vec<Vec<us
 
 impl Context<'_> {
     /// The surfaces of coplanar group `g`.
-    fn surfaces_of_group(&self, g: usize) -> Vec<Vec<u32>> {
+    fn surfaces_of_group(&self, g: usize) -> Vec<Surface> {
         let (set, regions, cfg) = (self.set, self.regions, self.cfg);
         let group = &self.groups[g];
         // The common plane, from all the group's points.
@@ -168,6 +205,28 @@ impl Context<'_> {
         if !(lo.x.is_finite() && hi.x.is_finite()) {
             return Vec::new();
         }
+        // Points of no region on the plane: the sparse far parts of a surface, seen at
+        // ranges where no cell held enough of them for a plane of its own. They join the
+        // surface they connect to; alone they make none.
+        let loose: Vec<(u32, f32, Point2)> = if cfg.adopt_loose_points {
+            self.loose
+                .iter()
+                .filter_map(|&i| {
+                    let p = point(&set.points[i as usize]);
+                    let d = distance(&plane, &p).abs();
+                    (d <= cfg.inlier_m).then(|| (i, d as f32, basis.coords_of(&p)))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        for (_, _, q) in &loose {
+            lo = lo.inf(q);
+            hi = hi.sup(q);
+        }
+        for &(i, _, _) in &loose {
+            extent.add(&point(&set.points[i as usize]));
+        }
         let mut grid = PlaneGrid::new(basis, lo, hi, cfg.surface_grid_m);
 
         // Occupied: the group's points.
@@ -178,6 +237,17 @@ impl Context<'_> {
                     grid.occupied[c] += 1;
                     cells.push((i, c as u32));
                 }
+            }
+        }
+        let mut region_occupied = vec![false; grid.occupied.len()];
+        for &(_, c) in &cells {
+            region_occupied[c as usize] = true;
+        }
+        let mut loose_cells: Vec<(u32, f32, u32)> = Vec::with_capacity(loose.len());
+        for (i, d, q) in loose {
+            if let Some(c) = grid.cell(&q) {
+                grid.occupied[c] += 1;
+                loose_cells.push((i, d, c as u32));
             }
         }
         // The large surfaces crossing the plane; what they hide is not in shadow.
@@ -204,23 +274,40 @@ impl Context<'_> {
         }
 
         let bridge_cells = (cfg.bridge_m / (2.0 * grid.cell_m)).round() as usize;
-        let labels = grid.components(cfg.see_through_beams, bridge_cells);
+        let large_cells = (cfg.large_plane_m2 / (grid.cell_m * grid.cell_m)).ceil() as usize;
+        let labels = grid.components(cfg.see_through_beams, bridge_cells, large_cells);
         let count = labels
             .iter()
             .copied()
             .max()
             .map_or(0, |m| (m + 1).max(0) as usize);
-        let mut surfaces: Vec<Vec<u32>> = vec![Vec::new(); count];
+        let mut surfaces: Vec<Surface> = (0..count)
+            .map(|_| Surface {
+                members: Vec::new(),
+                adopted: Vec::new(),
+            })
+            .collect();
         for (i, c) in cells {
             let l = labels[c as usize];
             if l >= 0 {
-                surfaces[l as usize].push(i);
+                surfaces[l as usize].members.push(i);
             }
         }
-        surfaces.retain(|s| !s.is_empty());
-        for s in &mut surfaces {
-            s.sort_unstable();
+        // Only surfaces of half a large plane or more adopt: the legs of a chair lie within
+        // the band of its back.
+        let mut region_cells = vec![0usize; count];
+        for c in 0..grid.occupied.len() {
+            if region_occupied[c] && labels[c] >= 0 {
+                region_cells[labels[c] as usize] += 1;
+            }
         }
+        for (i, d, c) in loose_cells {
+            let l = labels[c as usize];
+            if l >= 0 && region_cells[l as usize] >= large_cells / 2 {
+                surfaces[l as usize].adopted.push((i, d));
+            }
+        }
+        surfaces.retain(|s| !s.members.is_empty());
         surfaces
     }
 

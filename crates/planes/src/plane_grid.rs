@@ -181,38 +181,41 @@ impl PlaneGrid {
         !self.barrier[c] && (self.occupied[c] > 0 || self.through[c] < min_beams.max(1))
     }
 
-    /// The surfaces: for each cell, the index of the connected set it belongs to, else -1.
-    /// Occupied cells are connected through passable cells (neither barrier nor seen
-    /// through); cells in shadow pass freely, cells where nothing was observed only while a
-    /// path from an occupied cell has crossed at most `bridge_cells` of them. Occupied barrier
-    /// cells join a neighbouring surface. Surfaces are numbered in raster order.
-    pub fn components(&self, min_beams: u32, bridge_cells: usize) -> Vec<i32> {
+    /// The 4-neighbours of cell `c`.
+    fn neighbours(&self, c: usize) -> [Option<usize>; 4] {
         let (w, h) = (self.width, self.height);
-        let neighbours = |c: usize| {
-            let (x, y) = (c % w, c / w);
-            [
-                (x > 0).then(|| c - 1),
-                (x + 1 < w).then(|| c + 1),
-                (y > 0).then(|| c - w),
-                (y + 1 < h).then(|| c + w),
-            ]
-        };
-        // Unobserved cells crossed from the nearest occupied cell (0-1 breadth-first search:
-        // occupied and shadowed cells cost nothing), up to the bridge.
-        let mut reach = vec![u32::MAX; w * h];
+        let (x, y) = (c % w, c / w);
+        [
+            (x > 0).then(|| c - 1),
+            (x + 1 < w).then(|| c + 1),
+            (y > 0).then(|| c - w),
+            (y + 1 < h).then(|| c + w),
+        ]
+    }
+
+    /// For each cell, the fewest unobserved cells a path from a seed crosses to reach it
+    /// (`u32::MAX`: none within `bridge_cells`), by a 0-1 breadth-first search. Occupied
+    /// cells cost nothing; cells in shadow cost nothing when `shadow_free`, else count as
+    /// unobserved.
+    fn reach_from(
+        &self,
+        seeds: impl Iterator<Item = usize>,
+        shadow_free: bool,
+        min_beams: u32,
+        bridge_cells: usize,
+    ) -> Vec<u32> {
+        let mut reach = vec![u32::MAX; self.width * self.height];
         let mut queue = VecDeque::new();
-        for (c, r) in reach.iter_mut().enumerate() {
-            if self.occupied[c] > 0 && self.passable(c, min_beams) {
-                *r = 0;
-                queue.push_back(c);
-            }
+        for c in seeds {
+            reach[c] = 0;
+            queue.push_back(c);
         }
         while let Some(c) = queue.pop_front() {
-            for n in neighbours(c).into_iter().flatten() {
+            for n in self.neighbours(c).into_iter().flatten() {
                 if !self.passable(n, min_beams) {
                     continue;
                 }
-                let free = self.occupied[n] > 0 || self.shadow[n] > 0;
+                let free = self.occupied[n] > 0 || (shadow_free && self.shadow[n] > 0);
                 let cost = reach[c] + u32::from(!free);
                 if cost as usize > bridge_cells || cost >= reach[n] {
                     continue;
@@ -225,24 +228,97 @@ impl PlaneGrid {
                 }
             }
         }
-        let mut label = vec![-1i32; w * h];
-        let mut next = 0i32;
-        for start in 0..w * h {
-            if label[start] >= 0 || reach[start] != 0 || self.occupied[start] == 0 {
+        reach
+    }
+
+    /// The surfaces: for each cell, the index of the connected set it belongs to, else -1.
+    /// Occupied cells are connected through passable cells (neither barrier nor seen
+    /// through) where a path crosses at most `bridge_cells` cells where nothing was observed
+    /// or which lie in shadow. From a surface of at least `large_cells` occupied cells,
+    /// paths pass cells in shadow freely: the floor under a table stays one floor with the
+    /// rest, but two chair backs behind one table, seen only above it, stay two. Occupied
+    /// barrier cells join a neighbouring surface. Surfaces are numbered in raster order.
+    pub fn components(&self, min_beams: u32, bridge_cells: usize, large_cells: usize) -> Vec<i32> {
+        let n_cells = self.width * self.height;
+        let seeds =
+            || (0..n_cells).filter(|&c| self.occupied[c] > 0 && self.passable(c, min_beams));
+        // Strict sets: shadow counts as unobserved.
+        let reach = self.reach_from(seeds(), false, min_beams, bridge_cells);
+        let mut strict = vec![-1i32; n_cells];
+        let mut sizes: Vec<usize> = Vec::new();
+        let mut queue = VecDeque::new();
+        for start in 0..n_cells {
+            if strict[start] >= 0 || reach[start] != 0 || self.occupied[start] == 0 {
                 continue;
             }
-            label[start] = next;
+            let id = sizes.len() as i32;
+            sizes.push(0);
+            strict[start] = id;
             queue.push_back(start);
             while let Some(c) = queue.pop_front() {
-                for n in neighbours(c).into_iter().flatten() {
-                    if label[n] < 0 && reach[n] != u32::MAX {
-                        label[n] = next;
+                if self.occupied[c] > 0 {
+                    sizes[id as usize] += 1;
+                }
+                for n in self.neighbours(c).into_iter().flatten() {
+                    if strict[n] < 0 && reach[n] != u32::MAX {
+                        strict[n] = id;
                         queue.push_back(n);
                     }
                 }
             }
-            next += 1;
         }
+        // Large sets reach on through shadow, taking in the sets they meet.
+        let mut parent: Vec<usize> = (0..sizes.len()).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        let large = |c: usize| strict[c] >= 0 && sizes[strict[c] as usize] >= large_cells;
+        let reach_large =
+            self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells);
+        let mut seen = vec![false; n_cells];
+        for start in 0..n_cells {
+            if seen[start] || reach_large[start] != 0 || !large(start) {
+                continue;
+            }
+            let mine = strict[start] as usize;
+            seen[start] = true;
+            queue.push_back(start);
+            while let Some(c) = queue.pop_front() {
+                if strict[c] >= 0 && self.occupied[c] > 0 {
+                    let (a, b) = (
+                        root(&mut parent, mine),
+                        root(&mut parent, strict[c] as usize),
+                    );
+                    parent[a.max(b)] = a.min(b);
+                }
+                for n in self.neighbours(c).into_iter().flatten() {
+                    if !seen[n] && reach_large[n] != u32::MAX {
+                        seen[n] = true;
+                        queue.push_back(n);
+                    }
+                }
+            }
+        }
+        // Numbered in raster order of their first cell.
+        let mut number = vec![-1i32; sizes.len()];
+        let mut next = 0i32;
+        let mut label = vec![-1i32; n_cells];
+        for c in 0..n_cells {
+            if strict[c] < 0 {
+                continue;
+            }
+            let r = root(&mut parent, strict[c] as usize);
+            if number[r] < 0 {
+                number[r] = next;
+                next += 1;
+            }
+            label[c] = number[r];
+        }
+        let (w, h) = (self.width, self.height);
         // Occupied barrier cells take the surface that holds the most points in the cells
         // around them (a wall's foot goes to the floor in front of it, not to what was seen
         // through a door beyond).
@@ -317,7 +393,7 @@ mod tests {
         occupy(&mut g, 0.05, 0.35);
         occupy(&mut g, 0.65, 0.95);
         // The gap between is unknown: one surface.
-        let l = g.components(1, 100);
+        let l = g.components(1, 100, 0);
         let (a, b) = (
             g.cell(&Point2::new(0.1, 0.5)),
             g.cell(&Point2::new(0.9, 0.5)),
@@ -327,7 +403,7 @@ mod tests {
         // A barrier across the gap (and the margin): two.
         let mut split = g.clone();
         split.mark_barrier(&Point2::new(0.5, 0.3), &Point2::new(0.51, 0.6), true, 0.0);
-        let l = split.components(1, 100);
+        let l = split.components(1, 100, 0);
         assert!(l[a] >= 0 && l[b] >= 0 && l[a] != l[b]);
         // Seen through across the whole raster between them: two.
         let mut seen = g.clone();
@@ -337,10 +413,33 @@ mod tests {
                 seen.through[c] = 3;
             }
         }
-        let l = seen.components(1, 100);
+        let l = seen.components(1, 100, 0);
         assert!(l[a] != l[b]);
         // A gap wider than twice the bridge: two.
-        let l = g.components(1, 1);
+        let l = g.components(1, 1, 0);
         assert!(l[a] != l[b]);
+    }
+
+    #[test]
+    fn only_large_surfaces_pass_through_shadow() {
+        // Two patches 0.3 m x 0.5 m with 0.3 m of shadow between them (a table in front).
+        let mut g = grid();
+        occupy(&mut g, 0.05, 0.35);
+        occupy(&mut g, 0.65, 0.95);
+        for c in 0..g.shadow.len() {
+            let x = (c % g.width) as f64 * 0.1 + g.min.x + 0.05;
+            if (0.35..0.65).contains(&x) {
+                g.shadow[c] = 2;
+            }
+        }
+        let (a, b) = (
+            g.cell(&Point2::new(0.1, 0.5)).expect("inside"),
+            g.cell(&Point2::new(0.9, 0.5)).expect("inside"),
+        );
+        // Bridging one cell at most: only a large surface crosses the shadow.
+        let small = g.components(1, 1, 100);
+        assert!(small[a] >= 0 && small[b] >= 0 && small[a] != small[b]);
+        let large = g.components(1, 1, 10);
+        assert_eq!(large[a], large[b]);
     }
 }
