@@ -12,9 +12,9 @@ use hybridmap_geometry::Plane;
 /// Most points of a region looked at to judge how it lies to another plane.
 const SAMPLE_POINTS: usize = 1000;
 
-/// Points of a region within reach of a plane that make it reach the plane, whatever its
-/// size (fewer may be strays).
-const MIN_REACHING_POINTS: usize = 10;
+/// Footprint cells of a region within reach of a plane that make it reach the plane,
+/// whatever its size (fewer may be strays).
+const MIN_REACHING_CELLS: usize = 5;
 
 /// A stride through `region`'s points that visits at most [`SAMPLE_POINTS`] of them.
 fn sample<'a>(
@@ -72,14 +72,14 @@ pub fn crosses(
         return true;
     }
     // A long wall seen at a grazing angle towards its end has few points there, too few
-    // for the sample: count them all.
+    // for the sample: count the cells of its footprint instead.
     region
-        .members
+        .footprint
         .iter()
-        .filter(|&&i| distance(plane, &point(&points[i as usize])).abs() <= cfg.barrier_reach_m)
-        .take(MIN_REACHING_POINTS)
+        .filter(|p| distance(plane, p).abs() <= cfg.barrier_reach_m)
+        .take(MIN_REACHING_CELLS)
         .count()
-        >= MIN_REACHING_POINTS
+        >= MIN_REACHING_CELLS
 }
 
 /// Draws the barriers of the coplanar crossing regions `large` on the raster, along the
@@ -89,7 +89,6 @@ pub fn mark_barriers(
     plane: &Plane,
     regions: &[RegionInfo],
     large: &[usize],
-    points: &[[f32; 3]],
     grid: &mut PlaneGrid,
     cfg: &PlanesConfig,
 ) {
@@ -107,7 +106,7 @@ pub fn mark_barriers(
     // Each region's extent along the line, without stray points beyond a gap.
     let mut spans: Vec<(f64, f64)> = large
         .iter()
-        .filter_map(|&r| span_along(points, &regions[r], &x0, &dir))
+        .filter_map(|&r| span_along(&regions[r].footprint, &x0, &dir))
         .collect();
     spans.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut joined: Vec<(f64, f64)> = Vec::new();
@@ -142,18 +141,17 @@ const SPAN_GAP_M: f64 = 1.0;
 /// Most bins of that histogram.
 const MAX_SPAN_BINS: usize = 4096;
 
-/// The extent of `region`'s points along the line `x0 + t dir`: from its fullest stretch
-/// outwards, up to the first empty stretch longer than [`SPAN_GAP_M`]. All points count, as a
-/// long wall seen at a grazing angle has only few towards its far end; `None` without points.
+/// The extent of a region's footprint along the line `x0 + t dir`: from its fullest stretch
+/// outwards, up to the first empty stretch longer than [`SPAN_GAP_M`]. All of the footprint
+/// counts, as a long wall seen at a grazing angle has only few points towards its far end;
+/// `None` for an empty footprint.
 fn span_along(
-    points: &[[f32; 3]],
-    region: &RegionInfo,
+    footprint: &[nalgebra::Point3<f64>],
     x0: &nalgebra::Vector3<f64>,
     dir: &nalgebra::Vector3<f64>,
 ) -> Option<(f64, f64)> {
-    let t = |i: &u32| dir.dot(&(point(&points[*i as usize]).coords - x0));
-    let (lo, hi) = region
-        .members
+    let t = |p: &nalgebra::Point3<f64>| dir.dot(&(p.coords - x0));
+    let (lo, hi) = footprint
         .iter()
         .map(t)
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -165,7 +163,7 @@ fn span_along(
     let bin_m = SPAN_BIN_M.max((hi - lo) / MAX_SPAN_BINS as f64);
     let bins = ((hi - lo) / bin_m) as usize + 1;
     let mut counts = vec![0u32; bins];
-    for v in region.members.iter().map(t) {
+    for v in footprint.iter().map(t) {
         counts[(((v - lo) / bin_m) as usize).min(bins - 1)] += 1;
     }
     let fullest = (0..bins).max_by_key(|&b| (counts[b], std::cmp::Reverse(b)))?;
@@ -205,7 +203,7 @@ mod tests {
         let region = RegionInfo::new(&points, members).expect("a plane");
         let x0 = nalgebra::Vector3::zeros();
         let dir = nalgebra::Vector3::x();
-        let (t0, t1) = span_along(&points, &region, &x0, &dir).expect("a span");
+        let (t0, t1) = span_along(&region.footprint, &x0, &dir).expect("a span");
         assert!(t0.abs() < 0.11, "{t0}");
         assert!((t1 - 8.9).abs() < 0.15, "{t1}");
     }

@@ -100,6 +100,39 @@ impl BeamIndex {
             }
         }
     }
+
+    /// Calls `f` with every point whose direction may have a positive component along
+    /// `towards` (a unit vector), bin by bin: the beams that head for a plane, when
+    /// `towards` points from the sensor to it.
+    pub fn for_each_heading(&self, towards: &Vector3, mut f: impl FnMut(u32)) {
+        // Half the diagonal of a bin, widened a little: no direction in a bin is farther
+        // from its centre.
+        let slack = (0.75 * BIN_RAD).sin();
+        for e in 0..ELEVATION_BINS {
+            let el = (e as f64 + 0.5) * BIN_RAD - std::f64::consts::FRAC_PI_2;
+            let (sin_el, cos_el) = el.sin_cos();
+            // Near the poles a bin spans more of a circle of azimuth: test it as a whole.
+            let wide = cos_el < 0.1;
+            for a in 0..AZIMUTH_BINS {
+                let b = e * AZIMUTH_BINS + a;
+                let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+                if lo == hi {
+                    continue;
+                }
+                if !wide {
+                    let az = (a as f64 + 0.5) * BIN_RAD - std::f64::consts::PI;
+                    let (sin_az, cos_az) = az.sin_cos();
+                    let d = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
+                    if d.dot(towards) < -slack {
+                        continue;
+                    }
+                }
+                for &i in &self.order[lo..hi] {
+                    f(i);
+                }
+            }
+        }
+    }
 }
 
 fn bin_index(angle: f64, bins: usize) -> usize {
@@ -143,6 +176,35 @@ mod tests {
                 }
             }
             assert!(seen.iter().filter(|s| **s).count() < points.len() / 2);
+        }
+    }
+
+    #[test]
+    fn heading_finds_every_point_towards_a_side() {
+        let sensor = Point3::new(0.5, -1.0, 1.0);
+        let mut points = Vec::new();
+        for i in 0..60 {
+            for j in 0..120 {
+                let (el, az) = (
+                    (i as f64 - 29.5) * 3.0f64.to_radians(),
+                    j as f64 * 3.0f64.to_radians(),
+                );
+                let d = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * 2.0;
+                let p = sensor + d;
+                points.push([p.x as f32, p.y as f32, p.z as f32]);
+            }
+        }
+        let index = BeamIndex::new(&points, 0..points.len(), sensor);
+        for towards in [-Vector3::z(), Vector3::new(0.6, -0.8, 0.0)] {
+            let mut seen = vec![false; points.len()];
+            index.for_each_heading(&towards, |i| seen[i as usize] = true);
+            for (k, p) in points.iter().enumerate() {
+                let d = Vector3::new(p[0].into(), p[1].into(), p[2].into()) - sensor.coords;
+                if d.dot(&towards) > 0.0 {
+                    assert!(seen[k], "missed a point heading along {towards:?}");
+                }
+            }
+            assert!(seen.iter().filter(|s| **s).count() < points.len() * 6 / 10);
         }
     }
 }

@@ -32,7 +32,14 @@ pub struct RegionInfo {
     pub fit: PlaneFit,
     /// The hull of its points in its own plane.
     pub hull: Hull,
+    /// Its footprint: the centres of the cells of [`FOOTPRINT_CELL_M`] in its plane that
+    /// hold its points, sorted. Where it reaches and how far it extends, at a fraction of
+    /// the cost of its points.
+    pub footprint: Vec<hybridmap_geometry::Point3>,
 }
+
+/// Cell edge of a region's footprint, metres.
+pub const FOOTPRINT_CELL_M: f64 = 0.1;
 
 impl RegionInfo {
     /// The region of the points `members`; `None` for fewer than three points.
@@ -41,11 +48,28 @@ impl RegionInfo {
         let fit = moments.fit()?;
         let basis = PlaneBasis::new(fit.plane);
         let hull = plane_hull(&basis, members.iter().map(|&i| point(&points[i as usize])));
+        let mut cells: Vec<(i64, i64)> = members
+            .iter()
+            .map(|&i| {
+                let q = basis.coords_of(&point(&points[i as usize])) / FOOTPRINT_CELL_M;
+                (q.x.floor() as i64, q.y.floor() as i64)
+            })
+            .collect();
+        cells.sort_unstable();
+        cells.dedup();
+        let footprint = cells
+            .into_iter()
+            .map(|(x, y)| {
+                let q = Point2::new(x as f64 + 0.5, y as f64 + 0.5) * FOOTPRINT_CELL_M;
+                basis.point_at(&q)
+            })
+            .collect();
         Some(RegionInfo {
             members,
             moments,
             fit,
             hull,
+            footprint,
         })
     }
 }
@@ -269,13 +293,15 @@ impl Context<'_> {
             hides[r] = false;
         }
         self.mark_beams(&extent, &plane, &hides, &mut grid);
+
         for large in &crossing {
-            mark_barriers(&plane, regions, large, &set.points, &mut grid, cfg);
+            mark_barriers(&plane, regions, large, &mut grid, cfg);
         }
 
         let bridge_cells = (cfg.bridge_m / (2.0 * grid.cell_m)).round() as usize;
         let large_cells = (cfg.large_plane_m2 / (grid.cell_m * grid.cell_m)).ceil() as usize;
         let labels = grid.components(cfg.see_through_beams, bridge_cells, large_cells);
+
         let count = labels
             .iter()
             .copied()
@@ -318,9 +344,7 @@ impl Context<'_> {
     fn mark_beams(&self, extent: &Aabb, plane: &Plane, hides: &[bool], grid: &mut PlaneGrid) {
         let margin = self.cfg.see_through_margin_m;
         let n = plane.normal;
-        for (((scan, range), bounds), beams) in
-            self.set.ranges().zip(self.scan_boxes).zip(self.beams)
-        {
+        for (((scan, _), bounds), beams) in self.set.ranges().zip(self.scan_boxes).zip(self.beams) {
             if !bounds.overlaps(extent, grid.cell_m) {
                 continue;
             }
@@ -335,7 +359,7 @@ impl Context<'_> {
             // A first test in single precision: most points are neither beyond nor in front.
             let (nf, df) = (n.map(|v| (v * sign) as f32), (plane.d * sign) as f32);
             let (mf, rf) = (margin as f32 * 0.999, reach as f32 * 1.001);
-            let mut visit = |i: u32| {
+            let visit = |i: u32| {
                 let p = &self.set.points[i as usize];
                 let sf = nf.x * p[0] + nf.y * p[1] + nf.z * p[2] - df;
                 if !(sf < -mf || (sf > mf && sf < rf)) {
@@ -366,10 +390,11 @@ impl Context<'_> {
                     *count = count.saturating_add(1);
                 }
             };
-            // Only beams towards the plane's extent can mark it: those in a cone around it.
+            // Only beams towards the plane's extent can mark it: those in a cone around it,
+            // or where there is none (the sensor above a floor), those heading for the plane.
             match cone {
                 Some((axis, half_angle)) => beams.for_each_in_cone(&axis, half_angle, visit),
-                None => range.for_each(|i| visit(i as u32)),
+                None => beams.for_each_heading(&(-n * sign), visit),
             }
         }
     }
