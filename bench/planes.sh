@@ -118,8 +118,35 @@ else
   echo "note: $clouds is absent: the real clouds are skipped"
 fi
 
+# Every stop of both runs on its own (as the robot scans), the detections pooled per run.
+pooled() {
+  local run=$1 stops
+  stops=$(python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['stops']))" "$run/truth/sweeps.json")
+  for s in $(seq 0 $((stops - 1))); do
+    "$bin" planes "$run/truth/sweeps.json" --stops "$s" --out "$work/pool$s" --evaluate >/dev/null
+  done
+  python3 - "$work" "$stops" <<'EOF'
+import json, sys
+work, n = sys.argv[1], int(sys.argv[2])
+c = f = t = 0
+labels = []
+for s in range(n):
+    e = json.load(open(f"{work}/pool{s}/evaluation.json"))
+    d = e["detection"]
+    c, f, t = c + d["correct"], f + d["found"], t + d["truth"]
+    labels.append(e["label_accuracy"])
+print(f"precision {c / f:.3f} recall {c / t:.3f} ({c} correct of {f} found, {t} true) labels >= {min(labels):.3f}")
+EOF
+}
+pool1=$(pooled "$work/run1")
+pool2=$(pooled "$work/run2")
+
 echo
 printf '%s\n' "${rows[@]}"
+echo
+echo "office, every stop on its own, pooled (Hoover et al., 80% overlap, planes of >= 400 points):"
+echo "  seed 1: $pool1"
+echo "  seed 2: $pool2"
 echo
 echo "ours: median wall time of the whole command (load, extract, classify, write) over $runs runs;"
 echo "s/Mpoint: ours per million points (flat = linear cost); x_*: Open3D's time / ours (Open3D"

@@ -29,6 +29,7 @@ pub mod evaluate;
 mod gravity;
 mod hull;
 mod input;
+mod loose_points;
 mod map;
 mod merge;
 mod moments;

@@ -16,6 +16,7 @@ use crate::beam_index::BeamIndex;
 use crate::config::PlanesConfig;
 use crate::hull::{Hull, PlaneBasis, plane_hull};
 use crate::input::{Aabb, ScanSet};
+use crate::loose_points::LoosePoints;
 use crate::moments::{Moments, PlaneFit};
 use crate::plane_grid::PlaneGrid;
 use hybridmap_geometry::{Plane, Point2};
@@ -55,6 +56,8 @@ impl RegionInfo {
                 (q.x.floor() as i64, q.y.floor() as i64)
             })
             .collect();
+        // Neighbouring points of a scan line mostly share a cell: drop those runs first.
+        cells.dedup();
         cells.sort_unstable();
         cells.dedup();
         let footprint = cells
@@ -95,12 +98,15 @@ pub fn merge_coplanar(
         .into_par_iter()
         .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
         .collect();
-    let loose: Vec<u32> = (0..set.points.len() as u32)
-        .filter(|&i| {
-            region_of[i as usize] == u32::MAX
-                && set.points[i as usize].iter().all(|v| v.is_finite())
-        })
-        .collect();
+    let loose = LoosePoints::new(
+        &set.points,
+        (0..set.points.len() as u32)
+            .filter(|&i| {
+                region_of[i as usize] == u32::MAX
+                    && set.points[i as usize].iter().all(|v| v.is_finite())
+            })
+            .collect(),
+    );
     let context = Context {
         loose: &loose,
         set,
@@ -157,7 +163,7 @@ struct Context<'a> {
     /// The region of each point (`u32::MAX`: none).
     region_of: &'a [u32],
     /// The finite points of no region.
-    loose: &'a [u32],
+    loose: &'a LoosePoints,
     cfg: &'a PlanesConfig,
 }
 
@@ -232,25 +238,25 @@ impl Context<'_> {
         // Points of no region on the plane: the sparse far parts of a surface, seen at
         // ranges where no cell held enough of them for a plane of its own. They join the
         // surface they connect to; alone they make none.
-        let loose: Vec<(u32, f32, Point2)> = if cfg.adopt_loose_points {
-            self.loose
-                .iter()
-                .filter_map(|&i| {
-                    let p = point(&set.points[i as usize]);
-                    let d = distance(&plane, &p).abs();
-                    (d <= cfg.inlier_m).then(|| (i, d as f32, basis.coords_of(&p)))
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        // Only surfaces of half a large plane or more adopt (below): the legs of a chair lie
+        // within the band of its back.
+        let hull_area: f64 = group.iter().map(|&r| regions[r].hull.area_m2).sum();
+        let mut loose: Vec<(u32, f32, Point2)> = Vec::new();
+        if cfg.adopt_loose_points && hull_area >= 0.5 * cfg.large_plane_m2 {
+            self.loose.for_each_near(&plane, cfg.inlier_m, |i| {
+                let p = point(&set.points[i as usize]);
+                let d = distance(&plane, &p).abs();
+                if d <= cfg.inlier_m {
+                    loose.push((i, d as f32, basis.coords_of(&p)));
+                }
+            });
+        }
         for (_, _, q) in &loose {
             lo = lo.inf(q);
             hi = hi.sup(q);
         }
-        for &(i, _, _) in &loose {
-            extent.add(&point(&set.points[i as usize]));
-        }
+        // The raster covers them, the beams are followed only towards the regions: beyond,
+        // the loose points join across what was not observed, within the bridge.
         let mut grid = PlaneGrid::new(basis, lo, hi, cfg.surface_grid_m);
 
         // Occupied: the group's points.
@@ -319,8 +325,7 @@ impl Context<'_> {
                 surfaces[l as usize].members.push(i);
             }
         }
-        // Only surfaces of half a large plane or more adopt: the legs of a chair lie within
-        // the band of its back.
+        // Surfaces of half a large plane or more adopt.
         let mut region_cells = vec![0usize; count];
         for c in 0..grid.occupied.len() {
             if region_occupied[c] && labels[c] >= 0 {
