@@ -21,8 +21,8 @@
 //!    between the two nearest blocked cells.
 
 use crate::free_space::{FreeSpace, for_each_neighbour4};
-use crate::lines::{LineConfig, grid_segments, openings, walls};
-use hybridmap_geometry::{Point2, Pose2, Segment2, squared_distance_transform};
+use crate::lines::{LineConfig, Opening, grid_segments, openings, walls};
+use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2, squared_distance_transform};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -51,7 +51,8 @@ pub struct SegmentationConfig {
     /// so that a doorway as wide as the room behind it (a cubicle's open front) is still a
     /// door.
     pub close_openings: bool,
-    /// Walls and openings of the grid, for `close_openings`.
+    /// Walls and openings of the grid, for `close_openings`; walls from 0.6 m, as the jambs
+    /// beside a door are often short.
     pub lines: LineConfig,
 }
 
@@ -64,8 +65,11 @@ impl Default for SegmentationConfig {
             constriction_ratio: 0.7,
             min_room_area_m2: 1.0,
             min_free_area_m2: 0.25,
-            close_openings: false,
-            lines: LineConfig::default(),
+            close_openings: true,
+            lines: LineConfig {
+                min_wall_length_m: 0.6,
+                ..LineConfig::default()
+            },
         }
     }
 }
@@ -383,7 +387,7 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         .map(|l| l.segment)
         .collect();
     let mut barriers = Vec::new();
-    for opening in openings(&wall_segments, &config.openings) {
+    for opening in one_per_doorway(openings(&wall_segments, &config.openings)) {
         let (a, b) = (opening.segment.a, opening.segment.b);
         let length = (b - a).norm();
         if length <= 0.0 {
@@ -417,6 +421,59 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         });
     }
     barriers
+}
+
+/// Most distance between the two faces of a wall whose openings are one doorway, metres.
+const MAX_WALL_THICKNESS_M: f64 = 0.6;
+
+/// One opening per doorway: a thick wall has a line on each face, and so an opening on each
+/// side of its doorway; closing both would leave the doorway's recess a room of its own.
+/// Two parallel openings that overlap along most of their width and lie a wall's thickness
+/// apart are replaced by one across the middle of the recess.
+fn one_per_doorway(mut found: Vec<Opening>) -> Vec<Opening> {
+    let mut out: Vec<Opening> = Vec::with_capacity(found.len());
+    // Widest first, so that a doorway keeps its full width.
+    found.sort_by(|a, b| b.width_m.total_cmp(&a.width_m));
+    'next: for o in found {
+        for kept in &mut out {
+            if let Some(middle) = middle_of(&kept.segment, &o.segment) {
+                kept.segment = middle;
+                kept.width_m = middle.length();
+                continue 'next;
+            }
+        }
+        out.push(o);
+    }
+    out
+}
+
+/// The segment midway between two openings of one doorway, if they are.
+fn middle_of(a: &Segment2, b: &Segment2) -> Option<Segment2> {
+    let (la, lb) = (a.length(), b.length());
+    if la < 1e-9 || lb < 1e-9 {
+        return None;
+    }
+    let u = (a.b - a.a) / la;
+    let v = (b.b - b.a) / lb;
+    if u.dot(&v).abs() < 10f64.to_radians().cos() {
+        return None;
+    }
+    // b in a's frame: along u from a.a, and across.
+    let normal = Vector2::new(-u.y, u.x);
+    let across = |p: &Point2| (p - a.a).dot(&normal);
+    let (d0, d1) = (across(&b.a), across(&b.b));
+    if d0.abs() > MAX_WALL_THICKNESS_M || d1.abs() > MAX_WALL_THICKNESS_M || d0 * d1 < 0.0 {
+        return None;
+    }
+    let along = |p: &Point2| (p - a.a).dot(&u);
+    let (t0, t1) = (along(&b.a).min(along(&b.b)), along(&b.a).max(along(&b.b)));
+    let overlap = t1.min(la) - t0.max(0.0);
+    if overlap < 0.5 * la.min(lb) {
+        return None;
+    }
+    // Both over a's span, moved halfway across.
+    let shift = normal * ((d0 + d1) / 4.0);
+    Some(Segment2::new(a.a + shift, a.b + shift))
 }
 
 /// The doors at closed openings: each barrier with a different room on either side that
