@@ -654,3 +654,39 @@ impl DisjointSets {
         root
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opening(a: (f64, f64), b: (f64, f64)) -> Opening {
+        let segment = Segment2::new(Point2::new(a.0, a.1), Point2::new(b.0, b.1));
+        Opening {
+            segment,
+            width_m: segment.length(),
+            walls: [0, 1],
+        }
+    }
+
+    #[test]
+    fn the_two_faces_of_a_doorway_give_one_barrier_across_its_middle() {
+        // A door 1 m wide in a wall 0.3 m thick (faces at y = 0 and y = 0.3), and another
+        // door 3 m along.
+        let found = vec![
+            opening((1.0, 0.0), (2.0, 0.0)),
+            opening((2.0, 0.3), (1.0, 0.3)),
+            opening((5.0, 0.0), (6.0, 0.0)),
+        ];
+        let kept = one_per_doorway(found);
+        assert_eq!(kept.len(), 2);
+        let first = kept
+            .iter()
+            .find(|o| o.segment.a.x < 3.0)
+            .expect("the first door");
+        assert!((first.segment.a.y - 0.15).abs() < 1e-9 && (first.segment.b.y - 0.15).abs() < 1e-9);
+        assert!((first.width_m - 1.0).abs() < 1e-9);
+        // Openings a room apart stay two.
+        let far = vec![opening((1.0, 0.0), (2.0, 0.0)), opening((1.0, 2.0), (2.0, 2.0))];
+        assert_eq!(one_per_doorway(far).len(), 2);
+    }
+}
