@@ -951,6 +951,71 @@ fn segments_cross(p: &Segment2, q: &Segment2) -> bool {
         && side(&p.a, &p.b, &q.a) * side(&p.a, &p.b, &q.b) < 0.0
 }
 
+/// Openings from a stub to the end of a wall running across: at each end of each wall no
+/// longer than `max_stub_m`, the nearest end of a wall at least 45 degrees to it that lies
+/// on its line beyond the end (within `max_lateral_m`), between `min_width_m` and
+/// `max_width_m` away, with no wall crossing the gap. This is the front of a cubicle: the
+/// stub beside its entrance and the end of the partition to the next one. A long wall's end
+/// does not count: across a corridor, a partition's end often lines up with a door jamb.
+pub fn corner_openings(
+    walls: &[Segment2],
+    max_stub_m: f64,
+    config: &OpeningConfig,
+) -> Vec<Opening> {
+    let cos_across = 45f64.to_radians().cos();
+    let mut found: Vec<Opening> = Vec::new();
+    for (i, wall) in walls.iter().enumerate() {
+        let length = wall.length();
+        if length < 1e-9 || length > max_stub_m {
+            continue;
+        }
+        let d = wall.direction();
+        let normal = Vector2::new(-d.y, d.x);
+        for forward in [true, false] {
+            let (end, out) = if forward { (wall.b, d) } else { (wall.a, -d) };
+            let mut nearest: Option<(f64, usize, Point2)> = None;
+            for (j, other) in walls.iter().enumerate() {
+                if j == i || other.length() < 1e-9 || d.dot(&other.direction()).abs() > cos_across {
+                    continue;
+                }
+                for p in [other.a, other.b] {
+                    let v = p - end;
+                    let along = v.dot(&out);
+                    if along < config.min_width_m
+                        || along > config.max_width_m
+                        || v.dot(&normal).abs() > config.max_lateral_m
+                    {
+                        continue;
+                    }
+                    if nearest.is_none_or(|(u, _, _)| along < u) {
+                        nearest = Some((along, j, p));
+                    }
+                }
+            }
+            let Some((width, j, near)) = nearest else {
+                continue;
+            };
+            let segment = Segment2::new(end, near);
+            let margin = (0.05 * width).min(0.05);
+            let u = segment.direction();
+            let inner = Segment2::new(segment.a + u * margin, segment.b - u * margin);
+            let crossed = walls
+                .iter()
+                .enumerate()
+                .any(|(k, w)| k != i && k != j && segments_cross(&inner, w));
+            if crossed || found.iter().any(|o| o.walls == [i.min(j), i.max(j)]) {
+                continue;
+            }
+            found.push(Opening {
+                segment,
+                width_m: width,
+                walls: [i.min(j), i.max(j)],
+            });
+        }
+    }
+    found
+}
+
 /// Door-wide gaps between collinear walls (for example `walls(..)` mapped to their segments).
 ///
 /// At each end of each wall, the nearest wall beyond it that runs within `max_angle_rad` of

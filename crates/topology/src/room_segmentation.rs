@@ -21,7 +21,7 @@
 //!    between the two nearest blocked cells.
 
 use crate::free_space::{FreeSpace, for_each_neighbour4};
-use crate::lines::{LineConfig, Opening, grid_segments, openings, walls};
+use crate::lines::{LineConfig, Opening, corner_openings, grid_segments, openings, walls};
 use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2, squared_distance_transform};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -207,12 +207,14 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
         }
     }
 
+    let min_room_cells = config.min_room_area_m2 / (res * res);
+    join_passages(&space, &barriers, &basin_of, min_room_cells, &mut sets);
+
     // Regions too small for a room join the neighbour with the widest saddle.
     let mut area = vec![0usize; peaks.len()];
     for &b in basin_of.iter().filter(|&&b| b != NONE) {
         area[sets.find(b) as usize] += 1;
     }
-    let min_room_cells = config.min_room_area_m2 / (res * res);
     for s in &saddles {
         let (ra, rb) = (sets.find(s.a), sets.find(s.b));
         if ra == rb {
@@ -283,6 +285,118 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
 }
 
 const NONE: u32 = u32::MAX;
+
+/// Regions bounded more by closed openings than by walls are passages, not rooms: the aisle
+/// between two rows of cubicles whose fronts were closed (closed at its ends too, where the
+/// rows' outer walls leave a door-wide gap), or what is left of a doorway's recess; so are
+/// pieces smaller than a room that a closed opening cut off (a pocket between furniture and
+/// a wall). Touching passages join up, and each passage then joins the largest region it
+/// meets, through the free space or across a closed opening.
+fn join_passages(
+    space: &FreeSpace,
+    barriers: &[Barrier],
+    basin_of: &[u32],
+    min_room_cells: f64,
+    sets: &mut DisjointSets,
+) {
+    if barriers.is_empty() {
+        return;
+    }
+    let (w, h) = (space.width, space.height);
+    let mut is_barrier = vec![false; w * h];
+    for b in barriers {
+        for &i in &b.cells {
+            is_barrier[i] = true;
+        }
+    }
+    let regions = sets.parent.len();
+    let (mut on_barrier, mut on_wall) = (vec![0usize; regions], vec![0usize; regions]);
+    let mut area = vec![0usize; regions];
+    let mut touching: Vec<(u32, u32)> = Vec::new();
+    for i in 0..w * h {
+        if is_barrier[i] {
+            // The regions on either side of a closed opening meet there.
+            let (c, r) = ((i % w) as i64, (i / w) as i64);
+            let mut near: Vec<u32> = Vec::new();
+            for dy in -2..=2i64 {
+                for dx in -2..=2i64 {
+                    let (x, y) = (c + dx, r + dy);
+                    if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                        continue;
+                    }
+                    let b = basin_of[y as usize * w + x as usize];
+                    if b != NONE {
+                        let root = sets.find(b);
+                        if !near.contains(&root) {
+                            near.push(root);
+                        }
+                    }
+                }
+            }
+            for (k, &a) in near.iter().enumerate() {
+                for &b in &near[k + 1..] {
+                    touching.push((a.min(b), a.max(b)));
+                }
+            }
+            continue;
+        }
+        if basin_of[i] == NONE {
+            continue;
+        }
+        let r = sets.find(basin_of[i]);
+        area[r as usize] += 1;
+        for_each_neighbour4(i % w, i / w, w, h, |j| {
+            if is_barrier[j] {
+                on_barrier[r as usize] += 1;
+            } else if !space.free[j] {
+                on_wall[r as usize] += 1;
+            } else if basin_of[j] != NONE {
+                let o = sets.find(basin_of[j]);
+                if o != r {
+                    touching.push((r.min(o), r.max(o)));
+                }
+            }
+        });
+    }
+    touching.sort_unstable();
+    touching.dedup();
+    let passage = |r: u32| {
+        on_barrier[r as usize] > on_wall[r as usize]
+            || (on_barrier[r as usize] > 0 && (area[r as usize] as f64) < min_room_cells)
+    };
+    // Touching passages are one passage.
+    for &(a, b) in &touching {
+        if passage(a) && passage(b) {
+            let (ra, rb) = (sets.find(a), sets.find(b));
+            if ra != rb {
+                sets.union(ra, rb);
+            }
+        }
+    }
+    // Each passage joins the largest room it meets (ties to the lower id).
+    let mut best: HashMap<u32, (usize, u32)> = HashMap::new();
+    for &(a, b) in &touching {
+        for (p, o) in [(a, b), (b, a)] {
+            if !passage(p) || passage(o) {
+                continue;
+            }
+            let group = sets.find(p);
+            let e = best.entry(group).or_insert((0, u32::MAX));
+            let size = area[o as usize];
+            if size > e.0 || (size == e.0 && o < e.1) {
+                *e = (size, o);
+            }
+        }
+    }
+    let mut joins: Vec<(u32, u32)> = best.into_iter().map(|(g, (_, o))| (g, o)).collect();
+    joins.sort_unstable();
+    for (g, o) in joins {
+        let (a, b) = (sets.find(g), sets.find(o));
+        if a != b {
+            sets.union(a, b);
+        }
+    }
+}
 
 /// The watershed of the squared clearance `level` over 4-connected free cells, from the
 /// maxima down: the basin of every free cell, each basin's peak level, and the saddles
@@ -387,7 +501,13 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         .map(|l| l.segment)
         .collect();
     let mut barriers = Vec::new();
-    for opening in one_per_doorway(openings(&wall_segments, &config.openings)) {
+    let mut found = openings(&wall_segments, &config.openings);
+    found.extend(corner_openings(
+        &wall_segments,
+        MAX_STUB_M,
+        &config.openings,
+    ));
+    for opening in one_per_doorway(found) {
         let (a, b) = (opening.segment.a, opening.segment.b);
         let length = (b - a).norm();
         if length <= 0.0 {
@@ -422,6 +542,10 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
     }
     barriers
 }
+
+/// Longest wall beside an entrance that a wall running across may close (the stub at a
+/// cubicle's front), metres.
+const MAX_STUB_M: f64 = 1.2;
 
 /// Most distance between the two faces of a wall whose openings are one doorway, metres.
 const MAX_WALL_THICKNESS_M: f64 = 0.6;
@@ -686,7 +810,10 @@ mod tests {
         assert!((first.segment.a.y - 0.15).abs() < 1e-9 && (first.segment.b.y - 0.15).abs() < 1e-9);
         assert!((first.width_m - 1.0).abs() < 1e-9);
         // Openings a room apart stay two.
-        let far = vec![opening((1.0, 0.0), (2.0, 0.0)), opening((1.0, 2.0), (2.0, 2.0))];
+        let far = vec![
+            opening((1.0, 0.0), (2.0, 0.0)),
+            opening((1.0, 2.0), (2.0, 2.0)),
+        ];
         assert_eq!(one_per_doorway(far).len(), 2);
     }
 }
