@@ -1556,6 +1556,30 @@ mod tests {
     }
 
     #[test]
+    fn a_cubicle_front_runs_from_its_stub_to_the_partition_end() {
+        let config = OpeningConfig::default();
+        // A stub 0.6 m long along y = 3, then a partition ending 1.5 m beyond it, running
+        // from the front line back to y = 0.
+        let stub = seg(0.0, 3.0, 0.6, 3.0);
+        let partition = seg(2.1, 3.02, 2.1, 0.0);
+        let found = corner_openings(&[stub, partition], 1.2, &config);
+        assert_eq!(found.len(), 1, "{found:#?}");
+        assert!((found[0].width_m - 1.5).abs() < 0.01);
+        // A long wall's end does not count (a corridor wall's end across from a jamb).
+        let long = seg(-3.0, 3.0, 0.6, 3.0);
+        assert!(corner_openings(&[long, partition], 1.2, &config).is_empty());
+        // Off the stub's line, too far, or closed by a wall across: none.
+        assert!(corner_openings(&[stub, seg(2.1, 3.4, 2.1, 6.0)], 1.2, &config).is_empty());
+        assert!(corner_openings(&[stub, seg(3.0, 3.0, 3.0, 0.0)], 1.2, &config).is_empty());
+        let across = seg(1.3, 2.0, 1.3, 4.0);
+        assert!(
+            corner_openings(&[stub, partition, across], 1.2, &config)
+                .iter()
+                .all(|o| o.walls != [0, 1])
+        );
+    }
+
+    #[test]
     #[ignore = "timing; run with --release -- --ignored --nocapture"]
     fn grid_extraction_timing_on_a_1000_by_1000_map() {
         // 10 x 10 rooms of 5 m, walls 0.1 m thick with a 0.9 m door in every inner wall,

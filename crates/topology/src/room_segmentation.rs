@@ -816,4 +816,61 @@ mod tests {
         ];
         assert_eq!(one_per_doorway(far).len(), 2);
     }
+
+    /// A plan of 0.05 m cells: walls as occupied rectangles (metres) in a free box.
+    fn plan(w_m: f64, h_m: f64, walls: &[(f64, f64, f64, f64)]) -> FreeSpace {
+        let res = 0.05;
+        let (w, h) = ((w_m / res) as usize, (h_m / res) as usize);
+        let mut cells = vec![0i8; w * h];
+        for (i, cell) in cells.iter_mut().enumerate() {
+            let (x, y) = ((i % w) as f64 * res + 0.025, (i / w) as f64 * res + 0.025);
+            let border = x < 0.1 || y < 0.1 || x > w_m - 0.1 || y > h_m - 0.1;
+            let wall = walls
+                .iter()
+                .any(|&(x0, y0, x1, y1)| x >= x0 && x <= x1 && y >= y0 && y <= y1);
+            if border || wall {
+                *cell = 100;
+            }
+        }
+        FreeSpace::from_occupancy(w, h, res, Pose2::IDENTITY, &cells)
+    }
+
+    #[test]
+    fn open_cubicles_are_rooms_and_the_aisle_stays_with_the_corridor() {
+        // A corridor 3 m wide below a row of four cubicles 2.5 m wide and 3 m deep, each open
+        // to it but for a 0.6 m stub at its left; between the last cubicle and the east wall
+        // the corridor goes on.
+        let mut walls = vec![(0.0, 6.9, 10.2, 7.0)];
+        for k in 0..5 {
+            let x = 0.1 + 2.5 * k as f64;
+            walls.push((x, 3.9, x + 0.1, 7.0));
+            if k < 4 {
+                walls.push((x, 3.9, x + 0.7, 4.0));
+            }
+        }
+        let space = plan(14.0, 9.0, &walls);
+        let seg = segment_rooms(&space, &SegmentationConfig::default());
+        let room_at = |x: f64, y: f64| {
+            let i = space.world_to_cell(Point2::new(x, y)).expect("inside");
+            seg.labels[i]
+        };
+        let corridor = room_at(5.0, 1.5);
+        let cubicles: Vec<u32> = (0..4).map(|k| room_at(1.5 + 2.5 * k as f64, 5.5)).collect();
+        assert!(
+            corridor != 0 && cubicles.iter().all(|&c| c != 0 && c != corridor),
+            "corridor {corridor}, cubicles {cubicles:?}"
+        );
+        for (k, &c) in cubicles.iter().enumerate() {
+            assert!(cubicles[k + 1..].iter().all(|&o| o != c), "{cubicles:?}");
+            assert!(
+                seg.doors
+                    .iter()
+                    .any(|d| d.rooms.contains(&c) && d.rooms.contains(&corridor)),
+                "no door from cubicle {k} to the corridor"
+            );
+        }
+        // The corridor beyond the row and above it is the corridor.
+        assert_eq!(room_at(12.0, 5.0), corridor);
+        assert_eq!(room_at(5.0, 8.0), corridor);
+    }
 }
