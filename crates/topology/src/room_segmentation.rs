@@ -310,12 +310,36 @@ fn join_passages(
         }
     }
     let regions = sets.parent.len();
+    // The region of each basin, looked up once.
+    let root: Vec<u32> = (0..regions as u32).map(|b| sets.find(b)).collect();
     let (mut on_barrier, mut on_wall) = (vec![0usize; regions], vec![0usize; regions]);
     let mut area = vec![0usize; regions];
+    for i in 0..w * h {
+        if basin_of[i] == NONE || is_barrier[i] {
+            continue;
+        }
+        let r = root[basin_of[i] as usize] as usize;
+        area[r] += 1;
+        for_each_neighbour4(i % w, i / w, w, h, |j| {
+            if is_barrier[j] {
+                on_barrier[r] += 1;
+            } else if !space.free[j] {
+                on_wall[r] += 1;
+            }
+        });
+    }
+    let passage = |r: u32| {
+        on_barrier[r as usize] > on_wall[r as usize]
+            || (on_barrier[r as usize] > 0 && (area[r as usize] as f64) < min_room_cells)
+    };
+    if !(0..regions as u32).any(|r| root[r as usize] == r && passage(r)) {
+        return;
+    }
+    // Where the regions next to a passage meet it: through the free space, or across a
+    // closed opening (the regions within two cells of its cells).
     let mut touching: Vec<(u32, u32)> = Vec::new();
     for i in 0..w * h {
         if is_barrier[i] {
-            // The regions on either side of a closed opening meet there.
             let (c, r) = ((i % w) as i64, (i / w) as i64);
             let mut near: Vec<u32> = Vec::new();
             for dy in -2..=2i64 {
@@ -325,17 +349,16 @@ fn join_passages(
                         continue;
                     }
                     let b = basin_of[y as usize * w + x as usize];
-                    if b != NONE {
-                        let root = sets.find(b);
-                        if !near.contains(&root) {
-                            near.push(root);
-                        }
+                    if b != NONE && !near.contains(&root[b as usize]) {
+                        near.push(root[b as usize]);
                     }
                 }
             }
             for (k, &a) in near.iter().enumerate() {
                 for &b in &near[k + 1..] {
-                    touching.push((a.min(b), a.max(b)));
+                    if passage(a) || passage(b) {
+                        touching.push((a.min(b), a.max(b)));
+                    }
                 }
             }
             continue;
@@ -343,16 +366,11 @@ fn join_passages(
         if basin_of[i] == NONE {
             continue;
         }
-        let r = sets.find(basin_of[i]);
-        area[r as usize] += 1;
+        let r = root[basin_of[i] as usize];
         for_each_neighbour4(i % w, i / w, w, h, |j| {
-            if is_barrier[j] {
-                on_barrier[r as usize] += 1;
-            } else if !space.free[j] {
-                on_wall[r as usize] += 1;
-            } else if basin_of[j] != NONE {
-                let o = sets.find(basin_of[j]);
-                if o != r {
+            if basin_of[j] != NONE && !is_barrier[j] {
+                let o = root[basin_of[j] as usize];
+                if o != r && (passage(r) || passage(o)) {
                     touching.push((r.min(o), r.max(o)));
                 }
             }
@@ -360,10 +378,6 @@ fn join_passages(
     }
     touching.sort_unstable();
     touching.dedup();
-    let passage = |r: u32| {
-        on_barrier[r as usize] > on_wall[r as usize]
-            || (on_barrier[r as usize] > 0 && (area[r as usize] as f64) < min_room_cells)
-    };
     // Touching passages are one passage.
     for &(a, b) in &touching {
         if passage(a) && passage(b) {
@@ -502,6 +516,7 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         .collect();
     let mut barriers = Vec::new();
     let mut found = openings(&wall_segments, &config.openings);
+
     found.extend(corner_openings(
         &wall_segments,
         MAX_STUB_M,

@@ -3,6 +3,7 @@
 
 use crate::free_space::FreeSpace;
 use hybridmap_geometry::{Point2, Polygon2, Vector2, convex_hull};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// An oriented rectangle.
@@ -125,8 +126,6 @@ pub struct RoomShape {
 /// The shape of every room of a label image (`labels`: a room id per cell of `space`, 0 =
 /// none), by id.
 pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> Vec<RoomShape> {
-    let w = space.width;
-    let res = space.resolution_m;
     let max_id = labels.iter().copied().max().unwrap_or(0) as usize;
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); max_id + 1];
     for (i, &l) in labels.iter().enumerate() {
@@ -134,62 +133,72 @@ pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> V
             members[l as usize].push(i);
         }
     }
-    let mut shapes = Vec::new();
-    for (id, cells) in members.iter().enumerate().skip(1) {
-        let Some(&first) = cells.first() else {
-            continue;
-        };
-        // Cells come in scan order: rows ascending, columns ascending within a row.
-        let (mut sc, mut sr) = (0.0, 0.0);
-        let mut corners = Vec::new();
-        let (mut c_lo, mut c_hi) = (usize::MAX, 0);
-        let mut row_start = 0;
-        for (k, &i) in cells.iter().enumerate() {
-            let (c, r) = (i % w, i / w);
-            sc += c as f64 + 0.5;
-            sr += r as f64 + 0.5;
-            c_lo = c_lo.min(c);
-            c_hi = c_hi.max(c);
-            let row_ends = cells.get(k + 1).is_none_or(|&j| j / w != r);
-            if row_ends {
-                let (c0, c1) = (cells[row_start] % w, c);
-                for (x, dy) in [(c0, 0), (c0, 1), (c1 + 1, 0), (c1 + 1, 1)] {
-                    corners.push(space.grid_point_to_world(x as f64, (r + dy) as f64));
-                }
-                row_start = k + 1;
+    // Rooms in parallel, in order of their ids.
+    members
+        .par_iter()
+        .enumerate()
+        .skip(1)
+        .filter_map(|(id, cells)| room_shape(space, id as u32, cells, config))
+        .collect()
+}
+
+/// The shape of the room `id` of cells `cells` (in scan order); `None` without cells.
+fn room_shape(
+    space: &FreeSpace,
+    id: u32,
+    cells: &[usize],
+    config: &ShapeConfig,
+) -> Option<RoomShape> {
+    let w = space.width;
+    let res = space.resolution_m;
+    let &first = cells.first()?;
+    // Cells come in scan order: rows ascending, columns ascending within a row.
+    let (mut sc, mut sr) = (0.0, 0.0);
+    let mut corners = Vec::new();
+    let (mut c_lo, mut c_hi) = (usize::MAX, 0);
+    let mut row_start = 0;
+    for (k, &i) in cells.iter().enumerate() {
+        let (c, r) = (i % w, i / w);
+        sc += c as f64 + 0.5;
+        sr += r as f64 + 0.5;
+        c_lo = c_lo.min(c);
+        c_hi = c_hi.max(c);
+        let row_ends = cells.get(k + 1).is_none_or(|&j| j / w != r);
+        if row_ends {
+            let (c0, c1) = (cells[row_start] % w, c);
+            for (x, dy) in [(c0, 0), (c0, 1), (c1 + 1, 0), (c1 + 1, 1)] {
+                corners.push(space.grid_point_to_world(x as f64, (r + dy) as f64));
             }
+            row_start = k + 1;
         }
-        let k = cells.len() as f64;
-        let centroid = space.grid_point_to_world(sc / k, sr / k);
-        let Some(rectangle) = min_area_rectangle(&corners) else {
-            continue;
-        };
-        let (r_lo, r_hi) = (first / w, cells[cells.len() - 1] / w);
-        let outline_cells = outer_outline(cells, w, (c_lo, r_lo), (c_hi, r_hi));
-        let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
-        let outline = Polygon2::new(
-            simplified
-                .iter()
-                .map(|&(x, y)| space.grid_point_to_world(x, y))
-                .collect(),
-        );
-        let rectangularity = if rectangle.area() > 0.0 {
-            (outline.area() / rectangle.area()).min(1.0)
-        } else {
-            0.0
-        };
-        let rectangle = tightened(&rectangle, space, cells, config.min_side_fill);
-        shapes.push(RoomShape {
-            id: id as u32,
-            outline,
-            rectangle,
-            rectangularity,
-            is_rectangular: rectangularity >= config.min_rectangularity,
-            area_m2: k * res * res,
-            centroid,
-        });
     }
-    shapes
+    let k = cells.len() as f64;
+    let centroid = space.grid_point_to_world(sc / k, sr / k);
+    let rectangle = min_area_rectangle(&corners)?;
+    let (r_lo, r_hi) = (first / w, cells[cells.len() - 1] / w);
+    let outline_cells = outer_outline(cells, w, (c_lo, r_lo), (c_hi, r_hi));
+    let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
+    let outline = Polygon2::new(
+        simplified
+            .iter()
+            .map(|&(x, y)| space.grid_point_to_world(x, y))
+            .collect(),
+    );
+    let rectangularity = if rectangle.area() > 0.0 {
+        (outline.area() / rectangle.area()).min(1.0)
+    } else {
+        0.0
+    };
+    let rectangle = tightened(&rectangle, space, cells, config.min_side_fill);
+    Some(RoomShape {
+        id,
+        outline,
+        rectangle,
+        rectangularity,
+        is_rectangular: rectangularity >= config.min_rectangularity,
+        area_m2: k * res * res,
+        centroid,
+    })
 }
 
 /// `rectangle` (around `cells`) with each side moved in to the outermost line of cells
