@@ -14,6 +14,8 @@ const ELEVATION_BINS: usize = 90;
 pub struct BeamIndex {
     /// Point indices grouped by bin (elevation major, then azimuth).
     order: Vec<u32>,
+    /// The points in the same order: a query reads them in sequence.
+    points: Vec<[f32; 3]>,
     /// Start of each bin in `order`, one more entry than bins.
     start: Vec<u32>,
 }
@@ -57,12 +59,22 @@ impl BeamIndex {
                 fill[*b] += 1;
             }
         }
-        BeamIndex { order, start }
+        let points = order.iter().map(|&i| points[i as usize]).collect();
+        BeamIndex {
+            order,
+            points,
+            start,
+        }
     }
 
-    /// Calls `f` with every point whose direction lies within `half_angle_rad` (plus a bin)
-    /// of `axis` (a unit vector), bin by bin.
-    pub fn for_each_in_cone(&self, axis: &Vector3, half_angle_rad: f64, mut f: impl FnMut(u32)) {
+    /// Calls `f` with the index and position of every point whose direction lies within
+    /// `half_angle_rad` (plus a bin) of `axis` (a unit vector), bin by bin.
+    pub fn for_each_in_cone(
+        &self,
+        axis: &Vector3,
+        half_angle_rad: f64,
+        mut f: impl FnMut(u32, &[f32; 3]),
+    ) {
         let el = axis.z.clamp(-1.0, 1.0).asin();
         let reach = half_angle_rad + BIN_RAD;
         let (lo, hi) = (el - reach, el + reach);
@@ -94,25 +106,23 @@ impl BeamIndex {
             for k in 0..a_count {
                 let a = (a_first + k) % AZIMUTH_BINS;
                 let b = e * AZIMUTH_BINS + a;
-                for &i in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
-                    f(i);
+                let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+                for (i, p) in self.order[lo..hi].iter().zip(&self.points[lo..hi]) {
+                    f(*i, p);
                 }
             }
         }
     }
 
-    /// Calls `f` with every point whose direction may have a positive component along
-    /// `towards` (a unit vector), bin by bin: the beams that head for a plane, when
-    /// `towards` points from the sensor to it.
-    pub fn for_each_heading(&self, towards: &Vector3, mut f: impl FnMut(u32)) {
-        // Half the diagonal of a bin, widened a little: no direction in a bin is farther
-        // from its centre.
-        let slack = (0.75 * BIN_RAD).sin();
+    /// Calls `f` with the index and position of every point whose direction may have a
+    /// positive component along `towards` (a unit vector), bin by bin: the beams that head
+    /// for a plane, when `towards` points from the sensor to it. Near the poles, where a bin
+    /// spans more of a circle of azimuth, every bin is visited.
+    pub fn for_each_heading(&self, towards: &Vector3, mut f: impl FnMut(u32, &[f32; 3])) {
+        let slack = BIN_RADIUS_RAD.sin();
         for e in 0..ELEVATION_BINS {
             let el = (e as f64 + 0.5) * BIN_RAD - std::f64::consts::FRAC_PI_2;
-            let (sin_el, cos_el) = el.sin_cos();
-            // Near the poles a bin spans more of a circle of azimuth: test it as a whole.
-            let wide = cos_el < 0.1;
+            let wide = el.cos() < 0.1;
             for a in 0..AZIMUTH_BINS {
                 let b = e * AZIMUTH_BINS + a;
                 let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
@@ -120,20 +130,31 @@ impl BeamIndex {
                     continue;
                 }
                 if !wide {
-                    let az = (a as f64 + 0.5) * BIN_RAD - std::f64::consts::PI;
-                    let (sin_az, cos_az) = az.sin_cos();
-                    let d = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
+                    let d = bin_centre(e, a);
                     if d.dot(towards) < -slack {
                         continue;
                     }
                 }
-                for &i in &self.order[lo..hi] {
-                    f(i);
+                for (i, p) in self.order[lo..hi].iter().zip(&self.points[lo..hi]) {
+                    f(*i, p);
                 }
             }
         }
     }
 }
+
+/// The direction of the centre of bin (`e`, `a`).
+fn bin_centre(e: usize, a: usize) -> Vector3 {
+    let el = (e as f64 + 0.5) * BIN_RAD - std::f64::consts::FRAC_PI_2;
+    let az = (a as f64 + 0.5) * BIN_RAD - std::f64::consts::PI;
+    let (sin_el, cos_el) = el.sin_cos();
+    let (sin_az, cos_az) = az.sin_cos();
+    Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el)
+}
+
+/// No direction in a bin is farther from its centre than this, radians (half the diagonal,
+/// widened a little).
+const BIN_RADIUS_RAD: f64 = 0.75 * BIN_RAD;
 
 fn bin_index(angle: f64, bins: usize) -> usize {
     ((angle / BIN_RAD).floor().max(0.0) as usize).min(bins - 1)
@@ -168,7 +189,7 @@ mod tests {
         ] {
             let axis = axis.normalize();
             let mut seen = vec![false; points.len()];
-            index.for_each_in_cone(&axis, half, |i| seen[i as usize] = true);
+            index.for_each_in_cone(&axis, half, |i, _| seen[i as usize] = true);
             for (k, p) in points.iter().enumerate() {
                 let d = Vector3::new(p[0].into(), p[1].into(), p[2].into()) - sensor.coords;
                 if d.normalize().dot(&axis) >= half.cos() {
@@ -197,7 +218,7 @@ mod tests {
         let index = BeamIndex::new(&points, 0..points.len(), sensor);
         for towards in [-Vector3::z(), Vector3::new(0.6, -0.8, 0.0)] {
             let mut seen = vec![false; points.len()];
-            index.for_each_heading(&towards, |i| seen[i as usize] = true);
+            index.for_each_heading(&towards, |i, _| seen[i as usize] = true);
             for (k, p) in points.iter().enumerate() {
                 let d = Vector3::new(p[0].into(), p[1].into(), p[2].into()) - sensor.coords;
                 if d.dot(&towards) > 0.0 {

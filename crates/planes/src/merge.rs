@@ -361,39 +361,48 @@ impl Context<'_> {
             let sign = s_o.signum();
             let reach = s_o.abs() - margin;
             let cone = cone_towards(&o, extent, grid.cell_m);
-            // A first test in single precision: most points are neither beyond nor in front.
+            // In single precision, relative to the sensor: 5 cm cells need no more.
             let (nf, df) = (n.map(|v| (v * sign) as f32), (plane.d * sign) as f32);
-            let (mf, rf) = (margin as f32 * 0.999, reach as f32 * 1.001);
-            let visit = |i: u32| {
-                let p = &self.set.points[i as usize];
+            let (mf, rf) = (margin as f32, reach as f32);
+            let s_of = s_o.abs() as f32;
+            let of = o.coords.map(|v| v as f32);
+            let (uf, vf) = (
+                grid.basis.u.map(|v| v as f32),
+                grid.basis.v.map(|v| v as f32),
+            );
+            let (ou, ov) = (
+                (o.coords.dot(&grid.basis.u) - grid.min.x) as f32,
+                (o.coords.dot(&grid.basis.v) - grid.min.y) as f32,
+            );
+            let inv_cell = (1.0 / grid.cell_m) as f32;
+            let (gw, gh) = (grid.width, grid.height);
+            let (through, shadow) = (&mut grid.through, &mut grid.shadow);
+            let visit = |i: u32, p: &[f32; 3]| {
                 let sf = nf.x * p[0] + nf.y * p[1] + nf.z * p[2] - df;
-                if !(sf < -mf || (sf > mf && sf < rf)) {
+                let beyond = sf < -mf;
+                if !(beyond || (sf > mf && sf < rf)) {
                     return;
                 }
-                let p = point(p);
-                let s_p = distance(plane, &p) * sign;
-                let beyond = s_p < -margin;
-                let in_front = s_p > margin && s_p < reach;
-                if !(beyond || in_front) {
-                    return;
-                }
-                if in_front {
+                if !beyond {
                     let r = self.region_of[i as usize];
                     if r == u32::MAX || !hides[r as usize] {
                         return;
                     }
                 }
-                let t = s_o.abs() / (s_o.abs() - s_p);
-                let x = o + (p - o) * t;
-                let x = x - n * distance(plane, &x);
-                if let Some(c) = grid.cell(&grid.basis.coords_of(&x)) {
-                    let count = if beyond {
-                        &mut grid.through[c]
-                    } else {
-                        &mut grid.shadow[c]
-                    };
-                    *count = count.saturating_add(1);
+                // Where the beam meets the plane, in the raster's cells.
+                let t = s_of / (s_of - sf);
+                let d = nalgebra::Vector3::new(p[0] - of.x, p[1] - of.y, p[2] - of.z) * t;
+                let (x, y) = ((ou + d.dot(&uf)) * inv_cell, (ov + d.dot(&vf)) * inv_cell);
+                if !(x >= 0.0 && y >= 0.0 && x < gw as f32 && y < gh as f32) {
+                    return;
                 }
+                let c = y as usize * gw + x as usize;
+                let count = if beyond {
+                    &mut through[c]
+                } else {
+                    &mut shadow[c]
+                };
+                *count = count.saturating_add(1);
             };
             // Only beams towards the plane's extent can mark it: those in a cone around it,
             // or where there is none (the sensor above a floor), those heading for the plane.
