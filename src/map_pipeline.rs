@@ -57,13 +57,11 @@ pub struct MapConfig {
 
 impl Default for MapConfig {
     fn default() -> Self {
-        let mut slam = SlamConfig::default();
-        // Buildings scanned with 3D stops are the walled indoor floors the wall correction is
-        // made for (simulated office: ATE 1.3 -> 1.0 cm); `slam` leaves it off by default, as
-        // it hurts on the cluttered intel log.
-        slam.walls.enabled = true;
+        // The wall correction (`[slam.walls] enabled`) stays off as in `slam`: it brings the
+        // simulated office from 1.3 to 1.0 cm, but with people walking past the walls it
+        // thins the mapped walls until doors no longer separate rooms.
         MapConfig {
-            slam,
+            slam: SlamConfig::default(),
             planes: PlanesConfig::default(),
             walls: WallConfig::default(),
             hybrid: HybridConfig::default(),

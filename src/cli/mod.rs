@@ -11,16 +11,38 @@ pub mod slam;
 
 /// A settings file (TOML whose fields are those of `T`; missing ones keep their defaults),
 /// or the defaults when no file is given.
-pub fn read_config<T: serde::de::DeserializeOwned + Default>(
+pub fn read_config<T: serde::Serialize + serde::de::DeserializeOwned + Default>(
     path: Option<&std::path::Path>,
 ) -> anyhow::Result<T> {
     use anyhow::Context;
-    match path {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    let Some(path) = path else {
+        return Ok(T::default());
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    // Parsed alone first, for errors that point into the file.
+    toml::from_str::<T>(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    // Then laid over the defaults of the whole configuration, so that a section given in
+    // part keeps the other defaults of its parent (`[slam.graph]` leaves `map`'s wall
+    // correction on).
+    let given: toml::Table =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let mut merged = toml::Table::try_from(T::default())
+        .context("the default configuration does not serialize")?;
+    overlay(&mut merged, given);
+    toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// Lays `top` over `base`: tables merge key by key, any other value replaces.
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (key, value) in top {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(key, v);
+            }
         }
-        None => Ok(T::default()),
     }
 }

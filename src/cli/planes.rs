@@ -52,14 +52,7 @@ pub struct Args {
 
 /// The plane settings from the options.
 fn config(args: &Args) -> Result<PlanesConfig> {
-    let mut cfg = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
-        }
-        None => PlanesConfig::default(),
-    };
+    let mut cfg = super::read_config::<PlanesConfig>(args.config.as_deref())?;
     if let Some(cell) = args.cell {
         cfg.cell_m = cell;
     }

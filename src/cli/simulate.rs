@@ -104,14 +104,7 @@ pub fn load_world(spec: &str, plan_resolution_m: f64) -> Result<World> {
 
 /// The simulation settings from the options.
 pub fn config(args: &Args) -> Result<SimConfig> {
-    let mut cfg = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
-        }
-        None => SimConfig::default(),
-    };
+    let mut cfg = super::read_config::<SimConfig>(args.config.as_deref())?;
     cfg.seed = args.seed;
     cfg.people |= args.people;
     Ok(cfg)

@@ -69,14 +69,7 @@ pub fn slam_log(log_path: &Path, cfg: &SlamConfig, out: &Path) -> Result<(SlamRe
 
 /// Runs `hybridmap slam`.
 pub fn run(args: &Args) -> Result<()> {
-    let base = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
-        }
-        None => SlamConfig::default(),
-    };
+    let base = super::read_config::<SlamConfig>(args.config.as_deref())?;
     let cfg = SlamConfig {
         particles: args.particles.unwrap_or(base.particles),
         resolution_m: args.resolution.unwrap_or(base.resolution_m),
