@@ -46,3 +46,19 @@ fn overlay(base: &mut toml::Table, top: toml::Table) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::overlay;
+
+    #[test]
+    fn a_partial_section_keeps_the_other_defaults() {
+        let mut base: toml::Table =
+            toml::from_str("a = 1\n[s]\nx = 1\ny = 2\n[s.t]\nz = 3\n").expect("toml");
+        let top: toml::Table = toml::from_str("[s]\ny = 5\n[s.t]\nw = 4\n").expect("toml");
+        overlay(&mut base, top);
+        let want: toml::Table =
+            toml::from_str("a = 1\n[s]\nx = 1\ny = 5\n[s.t]\nz = 3\nw = 4\n").expect("toml");
+        assert_eq!(base, want);
+    }
+}
