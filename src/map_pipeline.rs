@@ -38,10 +38,12 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Every setting of the pipeline, by stage.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MapConfig {
-    /// Grid SLAM.
+    /// Grid SLAM. Its wall correction (`[slam.walls] enabled`) stays off as in `slam`: it
+    /// brings the simulated office from 1.3 to 1.0 cm, but with people walking past the walls
+    /// it thins the mapped walls until doors no longer separate rooms.
     pub slam: SlamConfig,
     /// Planes of the 3D scans.
     pub planes: PlanesConfig,
@@ -53,22 +55,6 @@ pub struct MapConfig {
     pub topology: TopologyConfig,
     /// Rectangles refined by the 3D walls.
     pub refine: RefineConfig,
-}
-
-impl Default for MapConfig {
-    fn default() -> Self {
-        // The wall correction (`[slam.walls] enabled`) stays off as in `slam`: it brings the
-        // simulated office from 1.3 to 1.0 cm, but with people walking past the walls it
-        // thins the mapped walls until doors no longer separate rooms.
-        MapConfig {
-            slam: SlamConfig::default(),
-            planes: PlanesConfig::default(),
-            walls: WallConfig::default(),
-            hybrid: HybridConfig::default(),
-            topology: TopologyConfig::default(),
-            refine: RefineConfig::default(),
-        }
-    }
 }
 
 /// One scan stop, placed and with its planes.

@@ -108,22 +108,43 @@ pub struct Detection {
     pub recall: f64,
 }
 
+/// The sizes of found and true planes and of their overlaps, from one label per point each
+/// (negative: none).
+struct Overlaps {
+    found_size: BTreeMap<i32, usize>,
+    truth_size: BTreeMap<i32, usize>,
+    both: BTreeMap<(i32, i32), usize>,
+}
+
+impl Overlaps {
+    fn of(found: &[i32], truth: &[i32]) -> Overlaps {
+        let mut o = Overlaps {
+            found_size: BTreeMap::new(),
+            truth_size: BTreeMap::new(),
+            both: BTreeMap::new(),
+        };
+        for (&f, &t) in found.iter().zip(truth) {
+            if f >= 0 {
+                *o.found_size.entry(f).or_default() += 1;
+            }
+            if t >= 0 {
+                *o.truth_size.entry(t).or_default() += 1;
+            }
+            if f >= 0 && t >= 0 {
+                *o.both.entry((f, t)).or_default() += 1;
+            }
+        }
+        o
+    }
+}
+
 /// Scores found planes against true planes, one label per point each (negative: none).
 pub fn detection(found: &[i32], truth: &[i32], min_points: usize, overlap: f64) -> Detection {
-    let mut found_size: BTreeMap<i32, usize> = BTreeMap::new();
-    let mut truth_size: BTreeMap<i32, usize> = BTreeMap::new();
-    let mut both: BTreeMap<(i32, i32), usize> = BTreeMap::new();
-    for (&f, &t) in found.iter().zip(truth) {
-        if f >= 0 {
-            *found_size.entry(f).or_default() += 1;
-        }
-        if t >= 0 {
-            *truth_size.entry(t).or_default() += 1;
-        }
-        if f >= 0 && t >= 0 {
-            *both.entry((f, t)).or_default() += 1;
-        }
-    }
+    let Overlaps {
+        found_size,
+        truth_size,
+        both,
+    } = Overlaps::of(found, truth);
     let big = |m: &BTreeMap<i32, usize>, k: i32| m.get(&k).is_some_and(|&n| n >= min_points);
     let correct = both
         .iter()
@@ -170,20 +191,11 @@ pub fn mismatches(
     min_points: usize,
     overlap: f64,
 ) -> (Vec<Mismatch>, Vec<Mismatch>) {
-    let mut found_size: BTreeMap<i32, usize> = BTreeMap::new();
-    let mut truth_size: BTreeMap<i32, usize> = BTreeMap::new();
-    let mut both: BTreeMap<(i32, i32), usize> = BTreeMap::new();
-    for (&f, &t) in found.iter().zip(truth) {
-        if f >= 0 {
-            *found_size.entry(f).or_default() += 1;
-        }
-        if t >= 0 {
-            *truth_size.entry(t).or_default() += 1;
-        }
-        if f >= 0 && t >= 0 {
-            *both.entry((f, t)).or_default() += 1;
-        }
-    }
+    let Overlaps {
+        found_size,
+        truth_size,
+        both,
+    } = Overlaps::of(found, truth);
     let correct = |f: i32, t: i32, n: usize| {
         n as f64 >= overlap * found_size[&f] as f64 && n as f64 >= overlap * truth_size[&t] as f64
     };

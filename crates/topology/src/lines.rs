@@ -945,6 +945,18 @@ pub fn walls(lines: &[FittedSegment], min_wall_length_m: f64) -> Vec<FittedSegme
 }
 
 /// Whether the two segments cross at a point inside both.
+/// Whether a wall other than `ends` (the two it joins) crosses the gap `segment`, shrunk a
+/// little so that walls meeting its ends do not count.
+fn crossed_by_another(segment: &Segment2, walls: &[Segment2], ends: [usize; 2]) -> bool {
+    let margin = (0.05 * segment.length()).min(0.05);
+    let u = segment.direction();
+    let inner = Segment2::new(segment.a + u * margin, segment.b - u * margin);
+    walls
+        .iter()
+        .enumerate()
+        .any(|(k, w)| !ends.contains(&k) && segments_cross(&inner, w))
+}
+
 fn segments_cross(p: &Segment2, q: &Segment2) -> bool {
     let side = |o: &Point2, a: &Point2, b: &Point2| (a - o).perp(&(b - o));
     side(&q.a, &q.b, &p.a) * side(&q.a, &q.b, &p.b) < 0.0
@@ -996,14 +1008,9 @@ pub fn corner_openings(
                 continue;
             };
             let segment = Segment2::new(end, near);
-            let margin = (0.05 * width).min(0.05);
-            let u = segment.direction();
-            let inner = Segment2::new(segment.a + u * margin, segment.b - u * margin);
-            let crossed = walls
-                .iter()
-                .enumerate()
-                .any(|(k, w)| k != i && k != j && segments_cross(&inner, w));
-            if crossed || found.iter().any(|o| o.walls == [i.min(j), i.max(j)]) {
+            if crossed_by_another(&segment, walls, [i, j])
+                || found.iter().any(|o| o.walls == [i.min(j), i.max(j)])
+            {
                 continue;
             }
             found.push(Opening {
@@ -1083,15 +1090,7 @@ pub fn openings(walls: &[Segment2], config: &OpeningConfig) -> Vec<Opening> {
             } else {
                 Segment2::new(near, end)
             };
-            // Shrunk a little so that walls meeting its ends do not count as crossing it.
-            let margin = (0.05 * width).min(0.05);
-            let u = segment.direction();
-            let inner = Segment2::new(segment.a + u * margin, segment.b - u * margin);
-            let crossed = walls
-                .iter()
-                .enumerate()
-                .any(|(k, w)| k != i && k != j && segments_cross(&inner, w));
-            if crossed {
+            if crossed_by_another(&segment, walls, [i, j]) {
                 continue;
             }
             candidates.push(Opening {
