@@ -402,19 +402,6 @@ fn join_passages(
             }
         }
     }
-    if std::env::var("DEBUG_P").is_ok() {
-        for (g, (a, o)) in &best {
-            eprintln!("passage group {g} -> {o} area {a}");
-        }
-        for r in 0..regions {
-            if root[r] == r as u32 && passage(r as u32) {
-                eprintln!(
-                    "passage {r} barrier {} wall {} area {}",
-                    on_barrier[r], on_wall[r], area[r]
-                );
-            }
-        }
-    }
     let mut joins: Vec<(u32, u32)> = best.into_iter().map(|(g, (_, o))| (g, o)).collect();
     joins.sort_unstable();
     for (g, o) in joins {
