@@ -42,7 +42,8 @@ impl LoosePoints {
         }
         let mut bucket_m = BUCKET_M;
         let dims = loop {
-            let d = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / bucket_m) as usize + 1);
+            // A stray point far off makes the cast saturate; the buckets then grow.
+            let d = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / bucket_m) as usize).saturating_add(1));
             if d[0].saturating_mul(d[1]).saturating_mul(d[2]) <= MAX_BUCKETS {
                 break d;
             }
@@ -140,5 +141,19 @@ mod tests {
             }
             assert!(seen.iter().filter(|s| **s).count() < points.len() / 2);
         }
+    }
+
+    #[test]
+    fn a_stray_point_far_off_grows_the_buckets() {
+        let points = vec![[0.0, 0.0, 0.0], [0.3, 0.2, 0.0], [3.0e38, 0.0, 0.0]];
+        let index = LoosePoints::new(&points, vec![0, 1, 2]);
+        let plane = Plane {
+            normal: Vector3::z(),
+            d: 0.0,
+        };
+        let mut seen = Vec::new();
+        index.for_each_near(&plane, 0.03, |i| seen.push(i));
+        seen.sort_unstable();
+        assert_eq!(seen, vec![0, 1, 2]);
     }
 }

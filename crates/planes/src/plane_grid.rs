@@ -55,8 +55,9 @@ impl PlaneGrid {
     pub fn new(basis: PlaneBasis, min: Point2, max: Point2, cell_m: f64) -> PlaneGrid {
         let mut cell_m = cell_m;
         let (w, h) = loop {
-            let w = ((max.x - min.x) / cell_m).ceil().max(0.0) as usize + 3;
-            let h = ((max.y - min.y) / cell_m).ceil().max(0.0) as usize + 3;
+            // Saturating: a point far off (a stray point on the plane) grows the cells.
+            let w = (((max.x - min.x) / cell_m).ceil().max(0.0) as usize).saturating_add(3);
+            let h = (((max.y - min.y) / cell_m).ceil().max(0.0) as usize).saturating_add(3);
             if w.saturating_mul(h) <= MAX_CELLS {
                 break (w, h);
             }
@@ -441,5 +442,21 @@ mod tests {
         assert!(small[a] >= 0 && small[b] >= 0 && small[a] != small[b]);
         let large = g.components(1, 1, 10);
         assert_eq!(large[a], large[b]);
+    }
+
+    #[test]
+    fn a_point_far_off_grows_the_cells_instead_of_overflowing() {
+        let plane = Plane {
+            normal: Vector3::z(),
+            d: 0.0,
+        };
+        let g = PlaneGrid::new(
+            PlaneBasis::new(plane),
+            Point2::new(0.0, 0.0),
+            Point2::new(3.0e38, 1.0),
+            0.05,
+        );
+        assert!(g.width * g.height <= MAX_CELLS && g.cell_m > 0.05);
+        assert!(g.cell(&Point2::new(1.0e38, 0.5)).is_some());
     }
 }
