@@ -164,22 +164,30 @@ fn bin_index(angle: f64, bins: usize) -> usize {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_cone_finds_exactly_the_points_towards_it() {
-        // Points on a sphere around a sensor at (1, 2, 1).
-        let sensor = Point3::new(1.0, 2.0, 1.0);
-        let mut points = Vec::new();
-        for i in 0..90 {
-            for j in 0..180 {
+    /// Points on a sphere of `radius` around `sensor`, every `step_deg` of elevation and
+    /// azimuth.
+    fn sphere(sensor: Point3, step_deg: usize, radius: f64) -> Vec<[f32; 3]> {
+        let (rows, columns) = (180 / step_deg, 360 / step_deg);
+        let step = (step_deg as f64).to_radians();
+        let mut points = Vec::with_capacity(rows * columns);
+        for i in 0..rows {
+            for j in 0..columns {
                 let (el, az) = (
-                    (i as f64 - 44.5) * 2.0f64.to_radians(),
-                    j as f64 * 2.0f64.to_radians(),
+                    (i as f64 - (rows as f64 - 1.0) / 2.0) * step,
+                    j as f64 * step,
                 );
-                let d = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * 3.0;
-                let p = sensor + d;
+                let d = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+                let p = sensor + d * radius;
                 points.push([p.x as f32, p.y as f32, p.z as f32]);
             }
         }
+        points
+    }
+
+    #[test]
+    fn the_cone_finds_exactly_the_points_towards_it() {
+        let sensor = Point3::new(1.0, 2.0, 1.0);
+        let points = sphere(sensor, 2, 3.0);
         let index = BeamIndex::new(&points, 0..points.len(), sensor);
         for (axis, half) in [
             (Vector3::new(1.0, 0.2, 0.1), 0.2),
@@ -203,18 +211,7 @@ mod tests {
     #[test]
     fn heading_finds_every_point_towards_a_side() {
         let sensor = Point3::new(0.5, -1.0, 1.0);
-        let mut points = Vec::new();
-        for i in 0..60 {
-            for j in 0..120 {
-                let (el, az) = (
-                    (i as f64 - 29.5) * 3.0f64.to_radians(),
-                    j as f64 * 3.0f64.to_radians(),
-                );
-                let d = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * 2.0;
-                let p = sensor + d;
-                points.push([p.x as f32, p.y as f32, p.z as f32]);
-            }
-        }
+        let points = sphere(sensor, 3, 2.0);
         let index = BeamIndex::new(&points, 0..points.len(), sensor);
         for towards in [-Vector3::z(), Vector3::new(0.6, -0.8, 0.0)] {
             let mut seen = vec![false; points.len()];

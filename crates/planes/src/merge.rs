@@ -98,15 +98,18 @@ pub fn merge_coplanar(
         .into_par_iter()
         .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
         .collect();
-    let loose = LoosePoints::new(
-        &set.points,
+    // Bucketed only when they may be adopted.
+    let loose_indices = if cfg.adopt_loose_points {
         (0..set.points.len() as u32)
             .filter(|&i| {
                 region_of[i as usize] == u32::MAX
                     && set.points[i as usize].iter().all(|v| v.is_finite())
             })
-            .collect(),
-    );
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let loose = LoosePoints::new(&set.points, loose_indices);
     let context = Context {
         loose: &loose,
         set,
