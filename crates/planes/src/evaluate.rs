@@ -196,43 +196,47 @@ pub fn mismatches(
         truth_size,
         both,
     } = Overlaps::of(found, truth);
-    let correct = |f: i32, t: i32, n: usize| {
-        n as f64 >= overlap * found_size[&f] as f64 && n as f64 >= overlap * truth_size[&t] as f64
-    };
-    let side = |sizes: &BTreeMap<i32, usize>, others: &BTreeMap<i32, usize>, found_side: bool| {
+    let big = |sizes: &BTreeMap<i32, usize>, k: i32| sizes[&k] >= min_points;
+    // Per plane of each side: whether it is part of a correct detection, and its best
+    // partner (the first of those sharing the most points, in key order).
+    let mut found_best: BTreeMap<i32, (bool, i32, usize)> = BTreeMap::new();
+    let mut truth_best: BTreeMap<i32, (bool, i32, usize)> = BTreeMap::new();
+    for (&(f, t), &n) in &both {
+        let correct = big(&found_size, f)
+            && big(&truth_size, t)
+            && n as f64 >= overlap * found_size[&f] as f64
+            && n as f64 >= overlap * truth_size[&t] as f64;
+        for (best, me, other) in [(&mut found_best, f, t), (&mut truth_best, t, f)] {
+            let e = best.entry(me).or_insert((false, -1, 0));
+            e.0 |= correct;
+            if n > e.2 {
+                (e.1, e.2) = (other, n);
+            }
+        }
+    }
+    let side = |sizes: &BTreeMap<i32, usize>,
+                others: &BTreeMap<i32, usize>,
+                best: &BTreeMap<i32, (bool, i32, usize)>| {
         sizes
             .iter()
             .filter(|&(_, &n)| n >= min_points)
             .filter_map(|(&id, &n)| {
-                let pairs = both.iter().filter_map(|(&(f, t), &k)| {
-                    let (me, other) = if found_side { (f, t) } else { (t, f) };
-                    (me == id).then_some((other, k))
-                });
-                let mut best = (-1, 0usize);
-                for (other, k) in pairs {
-                    let (f, t) = if found_side { (id, other) } else { (other, id) };
-                    if others[&other] >= min_points && correct(f, t, k) {
-                        return None;
-                    }
-                    if k > best.1 {
-                        best = (other, k);
-                    }
-                }
-                Some(Mismatch {
+                let (correct, partner, shared) = best.get(&id).copied().unwrap_or((false, -1, 0));
+                (!correct).then(|| Mismatch {
                     id,
                     points: n,
-                    best: best.0,
-                    share_of_self: best.1 as f64 / n as f64,
+                    best: partner,
+                    share_of_self: shared as f64 / n as f64,
                     share_of_best: others
-                        .get(&best.0)
-                        .map_or(0.0, |&m| best.1 as f64 / m as f64),
+                        .get(&partner)
+                        .map_or(0.0, |&m| shared as f64 / m as f64),
                 })
             })
             .collect::<Vec<_>>()
     };
     (
-        side(&truth_size, &found_size, false),
-        side(&found_size, &truth_size, true),
+        side(&truth_size, &found_size, &truth_best),
+        side(&found_size, &truth_size, &found_best),
     )
 }
 
@@ -412,6 +416,27 @@ mod tests {
         let d = detection(&found, &truth, 400, 0.8);
         assert_eq!(d.correct, 0);
         assert!((d.recall - 0.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn mismatches_name_the_best_partner() {
+        // Truth 0 (500 points) found whole as 0; truth 1 (500) split 300 / 200 into found 1
+        // and 2 (below the size that counts: 200 < 250).
+        let truth: Vec<i32> = (0..1000).map(|i| if i < 500 { 0 } else { 1 }).collect();
+        let found: Vec<i32> = (0..1000)
+            .map(|i| match i {
+                0..500 => 0,
+                500..800 => 1,
+                _ => 2,
+            })
+            .collect();
+        let (missed, spurious) = mismatches(&found, &truth, 250, 0.8);
+        assert_eq!(missed.len(), 1);
+        let m = missed[0];
+        assert_eq!((m.id, m.points, m.best), (1, 500, 1));
+        assert!((m.share_of_self - 0.6).abs() < 1e-12 && (m.share_of_best - 1.0).abs() < 1e-12);
+        assert_eq!(spurious.len(), 1);
+        assert_eq!((spurious[0].id, spurious[0].best), (1, 1));
     }
 
     #[test]
