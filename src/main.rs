@@ -5,6 +5,12 @@ mod cli;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// The pipeline allocates and frees many large buffers per stage; mimalloc keeps them in
+/// the process instead of returning every one to the kernel, which glibc does for blocks
+/// above its mmap threshold (each then costs page faults when touched again).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Reliable 2D maps of indoor buildings from planar and 3D laser features.
 #[derive(Parser)]
 #[command(name = "hybridmap", version, about, long_about = None)]

@@ -156,35 +156,6 @@ impl Scalar {
             v.round().clamp(lo, hi)
         }
     }
-
-    /// Encodes a value into `out` (`out.len() >= self.size()`). Integer types saturate.
-    #[inline]
-    pub(crate) fn encode(self, v: f64, big_endian: bool, out: &mut [u8]) {
-        macro_rules! put {
-            ($x:expr) => {{
-                let b = if big_endian {
-                    $x.to_be_bytes()
-                } else {
-                    $x.to_le_bytes()
-                };
-                if let Some(dst) = out.get_mut(..b.len()) {
-                    dst.copy_from_slice(&b);
-                }
-            }};
-        }
-        match self {
-            Scalar::I8 => put!(v as i8),
-            Scalar::U8 => put!(v as u8),
-            Scalar::I16 => put!(v as i16),
-            Scalar::U16 => put!(v as u16),
-            Scalar::I32 => put!(v as i32),
-            Scalar::U32 => put!(v as u32),
-            Scalar::I64 => put!(v as i64),
-            Scalar::U64 => put!(v as u64),
-            Scalar::F32 => put!(v as f32),
-            Scalar::F64 => put!(v),
-        }
-    }
 }
 
 #[inline(always)]
@@ -235,7 +206,10 @@ pub(crate) fn decode_column(
     }
 }
 
-/// Encodes `values` into `out` at `out[i * stride..]` for each index `i`.
+/// Encodes `values` into `out` at `out[i * stride..]` for each index `i` (integer types
+/// saturate). The type and byte
+/// order are matched once, not per value: a cloud of millions of values is written in a
+/// tight loop.
 pub(crate) fn encode_column(
     out: &mut [u8],
     stride: usize,
@@ -243,8 +217,38 @@ pub(crate) fn encode_column(
     scalar: Scalar,
     big_endian: bool,
 ) {
-    for (chunk, v) in out.chunks_mut(stride.max(1)).zip(values) {
-        scalar.encode(v, big_endian, chunk);
+    fn put<const N: usize>(
+        out: &mut [u8],
+        stride: usize,
+        values: impl Iterator<Item = f64>,
+        bytes: impl Fn(f64) -> [u8; N],
+    ) {
+        for (chunk, v) in out.chunks_mut(stride.max(1)).zip(values) {
+            if let Some(dst) = chunk.first_chunk_mut::<N>() {
+                *dst = bytes(v);
+            }
+        }
+    }
+    macro_rules! column {
+        ($t:ty) => {
+            if big_endian {
+                put(out, stride, values, |v| (v as $t).to_be_bytes())
+            } else {
+                put(out, stride, values, |v| (v as $t).to_le_bytes())
+            }
+        };
+    }
+    match scalar {
+        Scalar::I8 => column!(i8),
+        Scalar::U8 => column!(u8),
+        Scalar::I16 => column!(i16),
+        Scalar::U16 => column!(u16),
+        Scalar::I32 => column!(i32),
+        Scalar::U32 => column!(u32),
+        Scalar::I64 => column!(i64),
+        Scalar::U64 => column!(u64),
+        Scalar::F32 => column!(f32),
+        Scalar::F64 => column!(f64),
     }
 }
 

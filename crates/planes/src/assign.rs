@@ -1,7 +1,7 @@
 //! Points to planes: each point goes to the nearest of the planes found in its cell or a
 //! neighbouring one, when it lies close enough to it; otherwise to none.
 
-use crate::cells::CellGrid;
+use crate::cells::{CellGrid, CellKey};
 use crate::moments::Moments;
 use hybridmap_geometry::{Plane, Point3};
 use rayon::prelude::*;
@@ -62,14 +62,119 @@ pub fn assign_points(
     }
 }
 
-/// Moves points to a nearer plane of a second set: `owned` lists, sorted by packed key of
-/// cells of edge `cell_m`, the planes (indices into `planes`) owning each cell. A point
-/// whose cell or a neighbouring cell is owned goes to the nearest owner within
-/// `max_distance_m` when that one is nearer than the plane it is on (`planes[label]`).
+/// The planes owning each cell within one cell of a cell a plane owns: what
+/// [`reassign_to_nearer`] looks up.
+#[derive(Debug, Clone, Default)]
+pub struct OwnedCells {
+    /// (cell key, plane) pairs, sorted by key.
+    pairs: Vec<(CellKey, u32)>,
+    /// The lowest key of the box around the pairs' cells.
+    lo: CellKey,
+    /// The box's cells per axis.
+    dims: [usize; 3],
+    /// For each cell of the box (x major, then y, then z: the pairs' order), the first of
+    /// its pairs; one entry more than cells. Empty when the box would be too large, and
+    /// cells are then found by a binary search.
+    start: Vec<u32>,
+}
+
+/// Largest box [`OwnedCells`] indexes densely, in cells.
+const OWNED_BOX_MAX: usize = 1 << 24;
+
+impl OwnedCells {
+    /// The owned cells of `grid` (`cell_planes[c]`, numbered from `first`) and the cells
+    /// around them.
+    pub fn new(grid: &CellGrid, cell_planes: &[Vec<u32>], first: u32) -> OwnedCells {
+        let mut pairs = Vec::new();
+        for (c, owners) in cell_planes.iter().enumerate() {
+            if owners.is_empty() {
+                continue;
+            }
+            let [x, y, z] = grid.cells[c].key;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let k = [x + dx, y + dy, z + dz];
+                        pairs.extend(owners.iter().map(|&o| (k, first + o)));
+                    }
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let Some(&(first_key, _)) = pairs.first() else {
+            return OwnedCells::default();
+        };
+        let (mut lo, mut hi) = (first_key, first_key);
+        for (k, _) in &pairs {
+            for a in 0..3 {
+                lo[a] = lo[a].min(k[a]);
+                hi[a] = hi[a].max(k[a]);
+            }
+        }
+        let dims = [0, 1, 2].map(|a| (i64::from(hi[a]) - i64::from(lo[a]) + 1) as usize);
+        let cells = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
+        let mut owned = OwnedCells {
+            pairs,
+            lo,
+            dims,
+            start: Vec::new(),
+        };
+        if cells <= OWNED_BOX_MAX && owned.pairs.len() < u32::MAX as usize {
+            let mut start = vec![0u32; cells + 1];
+            for (k, _) in &owned.pairs {
+                if let Some(c) = owned.index(k) {
+                    start[c + 1] += 1;
+                }
+            }
+            for c in 0..cells {
+                start[c + 1] += start[c];
+            }
+            owned.start = start;
+        }
+        owned
+    }
+
+    /// The index of cell `k` in the box, if inside.
+    fn index(&self, k: &CellKey) -> Option<usize> {
+        let mut c = 0usize;
+        for a in 0..3 {
+            let v = i64::from(k[a]) - i64::from(self.lo[a]);
+            if v < 0 || v as usize >= self.dims[a] {
+                return None;
+            }
+            c = c * self.dims[a] + v as usize;
+        }
+        Some(c)
+    }
+
+    /// The planes owning cell `k`.
+    fn owners(&self, k: &CellKey) -> &[(CellKey, u32)] {
+        if self.start.is_empty() {
+            let lo = self.pairs.partition_point(|(q, _)| q < k);
+            let hi = lo + self.pairs[lo..].partition_point(|(q, _)| q == k);
+            return &self.pairs[lo..hi];
+        }
+        match self.index(k) {
+            Some(c) => &self.pairs[self.start[c] as usize..self.start[c + 1] as usize],
+            None => &[],
+        }
+    }
+
+    /// Whether no cell is owned.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+}
+
+/// Moves points to a nearer plane of a second set, whose planes (indices into `planes`)
+/// own the cells of edge `cell_m` in `owned`: a point in an owned cell goes to the nearest
+/// owner within `max_distance_m` when that one is nearer than the plane it is on
+/// (`planes[label]`).
 pub fn reassign_to_nearer(
     points: &[[f32; 3]],
     cell_m: f64,
-    owned: &[(u64, u32)],
+    owned: &OwnedCells,
     planes: &[Plane],
     max_distance_m: f64,
     labels: &mut [i32],
@@ -83,18 +188,17 @@ pub fn reassign_to_nearer(
         .filter_map(|(i, &label)| {
             let p = &points[i];
             let key = crate::cells::key_of(p, cell_m)?;
-            let packed = crate::cells::pack(key)?;
-            let lo = owned.partition_point(|(k, _)| *k < packed);
+            let owners = owned.owners(&key);
+            if owners.is_empty() {
+                return None;
+            }
             let q = point(p);
             let current = usize::try_from(label)
                 .ok()
                 .and_then(|l| planes.get(l))
                 .map_or(f64::INFINITY, |pl| distance(pl, &q).abs());
             let mut best: Option<(f64, u32)> = None;
-            for &(k, r) in &owned[lo..] {
-                if k != packed {
-                    break;
-                }
+            for &(_, r) in owners {
                 let d = distance(&planes[r as usize], &q).abs();
                 if d < max_distance_m && d < current && best.is_none_or(|(bd, _)| d < bd) {
                     best = Some((d, r));
@@ -106,34 +210,6 @@ pub fn reassign_to_nearer(
     for (i, r) in moves {
         labels[i] = r;
     }
-}
-
-/// The (packed key, plane) pairs of every cell within one cell of a cell owned by a plane,
-/// sorted: what [`reassign_to_nearer`] looks up.
-pub fn owned_neighbourhoods(
-    grid: &CellGrid,
-    cell_planes: &[Vec<u32>],
-    first: u32,
-) -> Vec<(u64, u32)> {
-    let mut out = Vec::new();
-    for (c, owners) in cell_planes.iter().enumerate() {
-        if owners.is_empty() {
-            continue;
-        }
-        let [x, y, z] = grid.cells[c].key;
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(k) = crate::cells::pack([x + dx, y + dy, z + dz]) {
-                        out.extend(owners.iter().map(|&o| (k, first + o)));
-                    }
-                }
-            }
-        }
-    }
-    out.sort_unstable();
-    out.dedup();
-    out
 }
 
 /// The members of each plane: for labels `0..count`, the indices of the points carrying it,
@@ -205,5 +281,38 @@ mod tests {
         // Near and in (or beside) the plane's cell: assigned; too far off or far away: not.
         assert_eq!(labels, vec![0, NO_PLANE, 0, NO_PLANE]);
         assert_eq!(members(&labels, 1), vec![vec![0, 2]]);
+    }
+
+    #[test]
+    fn owned_cells_are_found_densely_and_by_search_alike() {
+        let pts: Vec<[f32; 3]> = (0..40)
+            .map(|k| [k as f32 * 0.13, (k % 7) as f32 * 0.21, (k % 3) as f32 * 0.4])
+            .collect();
+        let idx: Vec<u32> = (0..pts.len() as u32).collect();
+        let grid = CellGrid::build(&pts, &idx, 0.2);
+        let cell_planes: Vec<Vec<u32>> = (0..grid.cells.len())
+            .map(|c| {
+                if c % 4 == 0 {
+                    vec![(c % 3) as u32]
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        let dense = OwnedCells::new(&grid, &cell_planes, 5);
+        assert!(!dense.start.is_empty());
+        let mut sparse = dense.clone();
+        sparse.start.clear();
+        let mut found = 0;
+        for x in -2..30 {
+            for y in -2..9 {
+                for z in -2..8 {
+                    let k = [x, y, z];
+                    assert_eq!(dense.owners(&k), sparse.owners(&k), "cell {k:?}");
+                    found += dense.owners(&k).len();
+                }
+            }
+        }
+        assert_eq!(found, dense.pairs.len());
     }
 }

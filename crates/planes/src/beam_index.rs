@@ -20,43 +20,67 @@ pub struct BeamIndex {
     start: Vec<u32>,
 }
 
-fn bin_of(d: &Vector3) -> Option<(usize, usize)> {
-    let r = d.norm();
-    if r.is_nan() || r <= 1e-9 {
+/// The bin of direction `d` (elevation major), `None` for a zero or NaN direction. In
+/// single precision, with a polynomial arctangent: its error of 1e-5 rad is far inside the
+/// bin of slack every query allows.
+fn bin_of(d: [f32; 3]) -> Option<u32> {
+    let horizontal = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    if !(horizontal + d[2].abs() > 1e-9) {
         return None;
     }
-    let el = (d.z / r).clamp(-1.0, 1.0).asin() + std::f64::consts::FRAC_PI_2;
-    let az = d.y.atan2(d.x) + std::f64::consts::PI;
-    let e = ((el / BIN_RAD) as usize).min(ELEVATION_BINS - 1);
-    let a = ((az / BIN_RAD) as usize).min(AZIMUTH_BINS - 1);
-    Some((e, a))
+    let el = fast_atan2(d[2], horizontal) + std::f32::consts::FRAC_PI_2;
+    let az = fast_atan2(d[1], d[0]) + std::f32::consts::PI;
+    let bin = BIN_RAD as f32;
+    let e = ((el / bin) as usize).min(ELEVATION_BINS - 1);
+    let a = ((az / bin) as usize).min(AZIMUTH_BINS - 1);
+    Some((e * AZIMUTH_BINS + a) as u32)
+}
+
+/// `y.atan2(x)` within 1e-5 rad: a minimax polynomial on [0, 1] folded to the octants.
+fn fast_atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (small, large) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    if large == 0.0 {
+        return 0.0;
+    }
+    let a = small / large;
+    let s = a * a;
+    let mut r = ((((-0.011_721_2 * s + 0.052_653_32) * s - 0.116_432_87) * s + 0.193_543_46) * s
+        - 0.332_623_47)
+        * s;
+    r = (r + 0.999_977_26) * a;
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if y < 0.0 { -r } else { r }
 }
 
 impl BeamIndex {
     /// Sorts the points `range` of `points` (finite ones) by their direction from `sensor`.
     pub fn new(points: &[[f32; 3]], range: std::ops::Range<usize>, sensor: Point3) -> Self {
-        let bins: Vec<Option<usize>> = points[range.clone()]
+        let o = sensor.coords.map(|v| v as f32);
+        let bins: Vec<u32> = points[range.clone()]
             .par_iter()
-            .map(|p| {
-                let d =
-                    Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) - sensor.coords;
-                bin_of(&d).map(|(e, a)| e * AZIMUTH_BINS + a)
-            })
+            .map(|p| bin_of([p[0] - o.x, p[1] - o.y, p[2] - o.z]).unwrap_or(u32::MAX))
             .collect();
         let n = AZIMUTH_BINS * ELEVATION_BINS;
         let mut start = vec![0u32; n + 1];
-        for b in bins.iter().flatten() {
-            start[b + 1] += 1;
+        for &b in bins.iter().filter(|&&b| b != u32::MAX) {
+            start[b as usize + 1] += 1;
         }
         for k in 0..n {
             start[k + 1] += start[k];
         }
         let mut fill = start.clone();
         let mut order = vec![0u32; start[n] as usize];
-        for (k, b) in bins.iter().enumerate() {
-            if let Some(b) = b {
-                order[fill[*b] as usize] = (range.start + k) as u32;
-                fill[*b] += 1;
+        for (k, &b) in bins.iter().enumerate() {
+            if b != u32::MAX {
+                let slot = &mut fill[b as usize];
+                order[*slot as usize] = (range.start + k) as u32;
+                *slot += 1;
             }
         }
         let points = order.iter().map(|&i| points[i as usize]).collect();
@@ -182,6 +206,23 @@ mod tests {
             }
         }
         points
+    }
+
+    #[test]
+    fn the_fast_arctangent_is_within_its_bound() {
+        let mut worst = 0.0f64;
+        for k in 0..20_000 {
+            let a = k as f64 / 20_000.0 * std::f64::consts::TAU - std::f64::consts::PI;
+            for r in [1e-3, 1.0, 70.0] {
+                let (y, x) = ((a.sin() * r) as f32, (a.cos() * r) as f32);
+                let exact = f64::from(y).atan2(f64::from(x));
+                let mut e = (f64::from(fast_atan2(y, x)) - exact).abs();
+                e = e.min(std::f64::consts::TAU - e);
+                worst = worst.max(e);
+            }
+        }
+        assert!(worst < 2e-5, "error {worst}");
+        assert_eq!(fast_atan2(0.0, 0.0), 0.0);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The plane pipeline, step by step as in the paper's section 4 (plus a second, finer pass
 //! for small planes and a merge of coplanar regions).
 
-use crate::assign::{NO_PLANE, assign_points, members, owned_neighbourhoods, reassign_to_nearer};
+use crate::assign::{NO_PLANE, OwnedCells, assign_points, members, reassign_to_nearer};
 use crate::cell_fit::fit_cells;
 use crate::cells::CellGrid;
 use crate::classify::{PlaneLabel, classify};
@@ -238,7 +238,7 @@ fn check(set: &ScanSet, cfg: &PlanesConfig) -> Result<(), PlanesError> {
 
 /// One pass of cells, RANSAC + PCA, region growing and assignment over the points
 /// `indices`; labels the points `first..first + regions`; returns the regions' planes and
-/// the cells around them (see [`owned_neighbourhoods`]).
+/// the cells around them (see [`OwnedCells`]).
 #[allow(clippy::too_many_arguments)]
 fn extract(
     set: &ScanSet,
@@ -249,7 +249,7 @@ fn extract(
     cfg: &PlanesConfig,
     labels: &mut [i32],
     stats: &mut Stats,
-) -> (Vec<Plane>, Vec<(u64, u32)>) {
+) -> (Vec<Plane>, OwnedCells) {
     let grid = CellGrid::build(&set.points, indices, cell_m);
     let cell_planes = fit_cells(&set.points, &grid, cfg, pass as u64);
     let (regions, cell_region) = grow_regions(&grid, &cell_planes, cfg);
@@ -270,7 +270,7 @@ fn extract(
     stats.cells[pass] = grid.cells.len();
     stats.cell_planes[pass] = cell_planes.iter().filter(|p| p.is_some()).count();
     stats.regions[pass] = regions.len();
-    let owned = owned_neighbourhoods(&grid, &owners, first as u32);
+    let owned = OwnedCells::new(&grid, &owners, first as u32);
     (planes, owned)
 }
 

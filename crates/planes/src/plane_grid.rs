@@ -182,15 +182,18 @@ impl PlaneGrid {
         !self.barrier[c] && (self.occupied[c] > 0 || self.through[c] < min_beams.max(1))
     }
 
-    /// The 4-neighbours of cell `c`.
+    /// The 4-neighbours of cell `c`, which is not on the raster's edge: the searches expand
+    /// only from passable cells, and the edge is all barrier. Without a division per call,
+    /// this is what the searches spend most on; an edge cell would only be joined across
+    /// the row's end, never indexed outside the raster.
     fn neighbours(&self, c: usize) -> [Option<usize>; 4] {
-        let (w, h) = (self.width, self.height);
-        let (x, y) = (c % w, c / w);
+        debug_assert!(!self.barrier[c], "expanding from a barrier cell");
+        let (w, n) = (self.width, self.barrier.len());
         [
-            (x > 0).then(|| c - 1),
-            (x + 1 < w).then(|| c + 1),
-            (y > 0).then(|| c - w),
-            (y + 1 < h).then(|| c + w),
+            c.checked_sub(1),
+            Some(c + 1).filter(|&k| k < n),
+            c.checked_sub(w),
+            Some(c + w).filter(|&k| k < n),
         ]
     }
 
