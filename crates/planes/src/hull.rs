@@ -77,7 +77,7 @@ pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> 
     convex_hull(&extremes)
 }
 
-/// Height of the rows [`plane_hull`] reduces points by, metres.
+/// Height of the rows a plane's points are reduced by for their hull, metres.
 pub const HULL_ROW_M: f64 = 0.01;
 
 /// The outline of a plane's points.
@@ -93,14 +93,6 @@ pub struct Hull {
 
 /// Edge of the cells that decide which points are isolated, metres.
 pub const ISOLATION_CELL_M: f64 = 0.1;
-
-/// The convex hull of points of a plane (projected onto it).
-pub fn plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3>) -> Hull {
-    hull_of(
-        basis,
-        convex_hull_by_rows(points.map(|p| basis.coords_of(&p)), HULL_ROW_M),
-    )
-}
 
 /// The convex hull of points of a plane leaving out isolated points: those alone in their
 /// cell of [`ISOLATION_CELL_M`] with no point in the 8 cells around, so that a few stray
@@ -152,7 +144,8 @@ pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3
     hull_of(basis, convex_hull_by_rows(kept.copied(), HULL_ROW_M))
 }
 
-fn hull_of(basis: &PlaneBasis, vertices_2d: Vec<Point2>) -> Hull {
+/// The hull with the counter-clockwise in-plane vertices `vertices_2d`.
+pub fn hull_of(basis: &PlaneBasis, vertices_2d: Vec<Point2>) -> Hull {
     let area_m2 = Polygon2::new(vertices_2d.clone()).area();
     Hull {
         vertices: vertices_2d.iter().map(|q| basis.point_at(q)).collect(),

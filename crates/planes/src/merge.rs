@@ -14,7 +14,7 @@ use crate::assign::{distance, moments_of, point};
 use crate::barriers::{crosses, mark_barriers};
 use crate::beam_index::BeamIndex;
 use crate::config::PlanesConfig;
-use crate::hull::{Hull, PlaneBasis, plane_hull};
+use crate::hull::{HULL_ROW_M, Hull, PlaneBasis, convex_hull_by_rows, hull_of};
 use crate::input::{Aabb, ScanSet};
 use crate::loose_points::LoosePoints;
 use crate::moments::{Moments, PlaneFit};
@@ -48,19 +48,16 @@ impl RegionInfo {
         let moments = moments_of(points, &members);
         let fit = moments.fit()?;
         let basis = PlaneBasis::new(fit.plane);
-        let hull = plane_hull(&basis, members.iter().map(|&i| point(&points[i as usize])));
-        let mut cells: Vec<(i64, i64)> = members
+        // Projected once, for the hull and the footprint.
+        let projected: Vec<Point2> = members
             .iter()
-            .map(|&i| {
-                let q = basis.coords_of(&point(&points[i as usize])) / FOOTPRINT_CELL_M;
-                (q.x.floor() as i64, q.y.floor() as i64)
-            })
+            .map(|&i| basis.coords_of(&point(&points[i as usize])))
             .collect();
-        // Neighbouring points of a scan line mostly share a cell: drop those runs first.
-        cells.dedup();
-        cells.sort_unstable();
-        cells.dedup();
-        let footprint = cells
+        let hull = hull_of(
+            &basis,
+            convex_hull_by_rows(projected.iter().copied(), HULL_ROW_M),
+        );
+        let footprint = footprint_cells(&projected)
             .into_iter()
             .map(|(x, y)| {
                 let q = Point2::new(x as f64 + 0.5, y as f64 + 0.5) * FOOTPRINT_CELL_M;
@@ -75,6 +72,49 @@ impl RegionInfo {
             footprint,
         })
     }
+}
+
+/// Largest box of footprint cells marked densely; a larger one is sorted.
+const FOOTPRINT_BOX_MAX: i64 = 1 << 22;
+
+/// The distinct cells of [`FOOTPRINT_CELL_M`] holding the in-plane points `projected`
+/// (finite ones), in raster order of their box.
+fn footprint_cells(projected: &[Point2]) -> Vec<(i64, i64)> {
+    let mut cells: Vec<(i64, i64)> = projected
+        .iter()
+        .filter(|q| q.x.is_finite() && q.y.is_finite())
+        .map(|q| {
+            let c = q / FOOTPRINT_CELL_M;
+            (c.x.floor() as i64, c.y.floor() as i64)
+        })
+        .collect();
+    // Neighbouring points of a scan line mostly share a cell: drop those runs first.
+    cells.dedup();
+    let Some(&first) = cells.first() else {
+        return cells;
+    };
+    let (lo, hi) = cells.iter().fold((first, first), |(lo, hi), &(x, y)| {
+        ((lo.0.min(x), lo.1.min(y)), (hi.0.max(x), hi.1.max(y)))
+    });
+    let (w, h) = (
+        hi.0.saturating_sub(lo.0).saturating_add(1),
+        hi.1.saturating_sub(lo.1).saturating_add(1),
+    );
+    if w.saturating_mul(h) > FOOTPRINT_BOX_MAX {
+        cells.sort_unstable();
+        cells.dedup();
+        return cells;
+    }
+    let mut marked = vec![false; (w * h) as usize];
+    for &(x, y) in &cells {
+        marked[((y - lo.1) * w + (x - lo.0)) as usize] = true;
+    }
+    marked
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| **m)
+        .map(|(c, _)| (lo.0 + c as i64 % w, lo.1 + c as i64 / w))
+        .collect()
 }
 
 /// Merges and splits `regions` into surfaces; returns each surface's points.
