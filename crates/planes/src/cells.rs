@@ -72,16 +72,20 @@ impl CellGrid {
     /// Bins the points `indices` of `points` (non-finite ones are left out).
     pub fn build(points: &[[f32; 3]], indices: &[u32], cell_m: f64) -> CellGrid {
         let keys: Vec<Option<CellKey>> = indices
-            .iter()
+            .par_iter()
             .map(|&i| key_of(&points[i as usize], cell_m).filter(|k| pack(*k).is_some()))
             .collect();
-        let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
-        for k in keys.iter().flatten() {
-            for a in 0..3 {
-                lo[a] = lo[a].min(k[a]);
-                hi[a] = hi[a].max(k[a]);
-            }
-        }
+        let (lo, hi) = keys
+            .par_iter()
+            .flatten()
+            .fold(
+                || ([i32::MAX; 3], [i32::MIN; 3]),
+                |(lo, hi), k| (min3(lo, *k), max3(hi, *k)),
+            )
+            .reduce(
+                || ([i32::MAX; 3], [i32::MIN; 3]),
+                |(lo, hi), (l, h)| (min3(lo, l), max3(hi, h)),
+            );
         let dims: Vec<u64> = (0..3)
             .map(|a| (i64::from(hi[a]) - i64::from(lo[a]) + 1).max(0) as u64)
             .collect();
@@ -190,6 +194,14 @@ impl CellGrid {
             .iter()
             .filter_map(move |[dx, dy, dz]| self.find([x + dx, y + dy, z + dz]))
     }
+}
+
+fn min3(a: CellKey, b: CellKey) -> CellKey {
+    [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])]
+}
+
+fn max3(a: CellKey, b: CellKey) -> CellKey {
+    [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]
 }
 
 fn unpack(packed: u64) -> CellKey {

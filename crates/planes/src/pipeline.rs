@@ -119,7 +119,17 @@ fn regions_in_cells(
         return Err(PlanesError::NoPoints);
     }
     let mut labels = vec![NO_PLANE; set.points.len()];
-    let (mut planes, _) = extract(set, &finite, cfg.cell_m, 0, 0, cfg, &mut labels, stats);
+    let (mut planes, _) = extract(
+        set,
+        &finite,
+        cfg.cell_m,
+        0,
+        0,
+        cfg,
+        &mut labels,
+        stats,
+        false,
+    );
     if cfg.fine_cell_m > 0.0 {
         // Small planes from the points left over, which then take back their points from
         // the large planes crossing them (a table top cuts a chair's back).
@@ -138,6 +148,7 @@ fn regions_in_cells(
             cfg,
             &mut labels,
             stats,
+            true,
         );
         planes.extend(fine);
         reassign_to_nearer(
@@ -237,8 +248,8 @@ fn check(set: &ScanSet, cfg: &PlanesConfig) -> Result<(), PlanesError> {
 }
 
 /// One pass of cells, RANSAC + PCA, region growing and assignment over the points
-/// `indices`; labels the points `first..first + regions`; returns the regions' planes and
-/// the cells around them (see [`OwnedCells`]).
+/// `indices`; labels the points `first..first + regions`; returns the regions' planes and,
+/// when `want_owned`, the cells around them (see [`OwnedCells`]; else none).
 #[allow(clippy::too_many_arguments)]
 fn extract(
     set: &ScanSet,
@@ -249,6 +260,7 @@ fn extract(
     cfg: &PlanesConfig,
     labels: &mut [i32],
     stats: &mut Stats,
+    want_owned: bool,
 ) -> (Vec<Plane>, OwnedCells) {
     let grid = CellGrid::build(&set.points, indices, cell_m);
     let cell_planes = fit_cells(&set.points, &grid, cfg, pass as u64);
@@ -270,7 +282,11 @@ fn extract(
     stats.cells[pass] = grid.cells.len();
     stats.cell_planes[pass] = cell_planes.iter().filter(|p| p.is_some()).count();
     stats.regions[pass] = regions.len();
-    let owned = OwnedCells::new(&grid, &owners, first as u32);
+    let owned = if want_owned {
+        OwnedCells::new(&grid, &owners, first as u32)
+    } else {
+        OwnedCells::default()
+    };
     (planes, owned)
 }
 
