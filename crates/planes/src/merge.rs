@@ -125,31 +125,38 @@ pub fn merge_coplanar(
     cfg: &PlanesConfig,
 ) -> Vec<Vec<u32>> {
     let groups = coplanar_groups(regions, cfg);
-    let mut region_of = vec![u32::MAX; set.points.len()];
-    for (r, region) in regions.iter().enumerate() {
-        for &i in &region.members {
-            region_of[i as usize] = r as u32;
-        }
-    }
-    let beams: Vec<BeamIndex> = set
-        .ranges()
-        .map(|(scan, range)| (scan.sensor_m, range))
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
-        .collect();
-    // Bucketed only when they may be adopted.
-    let loose_indices = if cfg.adopt_loose_points {
-        (0..set.points.len() as u32)
-            .filter(|&i| {
-                region_of[i as usize] == u32::MAX
-                    && set.points[i as usize].iter().all(|v| v.is_finite())
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let loose = LoosePoints::new(&set.points, loose_indices);
+    // The beams sorted by direction, beside the points' regions and the loose points.
+    let (beams, (region_of, loose)) = rayon::join(
+        || -> Vec<BeamIndex> {
+            set.ranges()
+                .map(|(scan, range)| (scan.sensor_m, range))
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
+                .collect()
+        },
+        || {
+            let mut region_of = vec![u32::MAX; set.points.len()];
+            for (r, region) in regions.iter().enumerate() {
+                for &i in &region.members {
+                    region_of[i as usize] = r as u32;
+                }
+            }
+            // Bucketed only when they may be adopted.
+            let loose_indices = if cfg.adopt_loose_points {
+                (0..set.points.len() as u32)
+                    .filter(|&i| {
+                        region_of[i as usize] == u32::MAX
+                            && set.points[i as usize].iter().all(|v| v.is_finite())
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let loose = LoosePoints::new(&set.points, loose_indices);
+            (region_of, loose)
+        },
+    );
     let context = Context {
         loose: &loose,
         set,
