@@ -107,8 +107,17 @@ impl PlaneGrid {
         let length = (b - a).norm();
         let step = 0.25 * self.cell_m;
         let steps = ((length / step).ceil() as usize).max(1);
+        // Only the samples near the raster can mark it: those farther than two cells
+        // outside mark nothing, nor a corner cell with their neighbours.
+        let (first, last) = match self.clip(a, b, 2.0) {
+            Some((t0, t1)) => (
+                ((t0 * steps as f64).floor() as usize).saturating_sub(1),
+                (((t1 * steps as f64).ceil() as usize) + 1).min(steps),
+            ),
+            None => (1, 0),
+        };
         let mut previous = None;
-        for s in 0..=steps {
+        for s in first..=last {
             let q = a + (b - a) * (s as f64 / steps as f64);
             previous = self.mark_step(&q, previous, Extension::Always);
         }
@@ -132,6 +141,31 @@ impl PlaneGrid {
                 }
             }
         }
+    }
+
+    /// The part `[t0, t1]` of the segment `a + t (b - a)`, `t` in `[0, 1]`, that lies within
+    /// the raster grown by `margin_cells` on every side; `None` if none does.
+    fn clip(&self, a: &Point2, b: &Point2, margin_cells: f64) -> Option<(f64, f64)> {
+        let m = margin_cells * self.cell_m;
+        let lo = [self.min.x - m, self.min.y - m];
+        let hi = [
+            self.min.x + self.width as f64 * self.cell_m + m,
+            self.min.y + self.height as f64 * self.cell_m + m,
+        ];
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for k in 0..2 {
+            let (p, d) = (a[k], b[k] - a[k]);
+            if d.abs() < 1e-12 {
+                if p < lo[k] || p > hi[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (u, v) = ((lo[k] - p) / d, (hi[k] - p) / d);
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+        }
+        (t0 <= t1).then_some((t0, t1))
     }
 
     /// Marks the cell at `q` (and the corner cell joining it to `previous`); `None` when
@@ -388,6 +422,31 @@ mod tests {
                 }
             }
             x += 0.1;
+        }
+    }
+
+    #[test]
+    fn barriers_clipped_to_the_raster_mark_what_the_whole_segment_does() {
+        let mut rng = 12345u64;
+        let mut next = || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (rng >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 2.5
+        };
+        for _ in 0..300 {
+            let (a, b) = (Point2::new(next(), next()), Point2::new(next(), next()));
+            let mut clipped = grid();
+            clipped.mark_barrier(&a, &b, false, 0.0);
+            // Every sample of the segment, as before the clipping.
+            let mut whole = grid();
+            let steps = (((b - a).norm() / (0.25 * whole.cell_m)).ceil() as usize).max(1);
+            let mut previous = None;
+            for s in 0..=steps {
+                let q = a + (b - a) * (s as f64 / steps as f64);
+                previous = whole.mark_step(&q, previous, Extension::Always);
+            }
+            assert_eq!(clipped.barrier, whole.barrier, "segment {a:?} {b:?}");
         }
     }
 
