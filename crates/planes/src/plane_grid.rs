@@ -65,12 +65,14 @@ impl PlaneGrid {
         };
         let origin = Point2::new(min.x - cell_m, min.y - cell_m);
         // The margin is closed: surfaces connect only within the extent of their points.
-        let barrier = (0..w * h)
-            .map(|c| {
-                let (x, y) = (c % w, c / w);
-                x == 0 || y == 0 || x + 1 == w || y + 1 == h
-            })
-            .collect();
+        let mut barrier = vec![false; w * h];
+        for row in [0, h - 1] {
+            barrier[row * w..(row + 1) * w].fill(true);
+        }
+        for y in 0..h {
+            barrier[y * w] = true;
+            barrier[y * w + w - 1] = true;
+        }
         PlaneGrid {
             basis,
             min: origin,
