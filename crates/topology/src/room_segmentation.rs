@@ -231,7 +231,9 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
 
     // Final labels, numbered in scan order.
     let min_free_cells = config.min_free_area_m2 / (res * res);
-    let mut id_of_root: HashMap<u32, u32> = HashMap::new();
+    // The room id of each set's root (0: none yet); indexed, not hashed: it is looked up
+    // for every free cell.
+    let mut id_of_root: Vec<u32> = vec![0; sets.parent.len()];
     let mut rooms: Vec<RoomRegion> = Vec::new();
     let mut labels = vec![0u32; n];
     for i in 0..n {
@@ -243,14 +245,16 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
         if (area[root as usize] as f64) < min_free_cells {
             continue;
         }
-        let id = *id_of_root.entry(root).or_insert_with(|| {
+        let slot = &mut id_of_root[root as usize];
+        if *slot == 0 {
             rooms.push(RoomRegion {
                 id: rooms.len() as u32 + 1,
                 cells: area[root as usize],
                 peak_clearance_m: sets.peak_m[root as usize],
             });
-            rooms.len() as u32
-        });
+            *slot = rooms.len() as u32;
+        }
+        let id = *slot;
         labels[i] = id;
     }
 
@@ -667,16 +671,19 @@ fn find_doors(
     level: &[u32],
     saddles: &[Saddle],
     sets: &mut DisjointSets,
-    id_of_root: &HashMap<u32, u32>,
+    id_of_root: &[u32],
     config: &SegmentationConfig,
 ) -> Vec<DoorPassage> {
     let res = space.resolution_m;
     let mut doors: Vec<DoorPassage> = Vec::new();
     for s in saddles {
-        let (Some(&ia), Some(&ib)) = (
-            id_of_root.get(&sets.find(s.a)),
-            id_of_root.get(&sets.find(s.b)),
-        ) else {
+        let room = |sets: &mut DisjointSets, b: u32| {
+            id_of_root
+                .get(sets.find(b) as usize)
+                .copied()
+                .filter(|&id| id != 0)
+        };
+        let (Some(ia), Some(ib)) = (room(sets, s.a), room(sets, s.b)) else {
             continue;
         };
         if ia == ib {
