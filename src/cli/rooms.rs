@@ -43,13 +43,26 @@ pub fn run(args: &Args) -> Result<()> {
     let seconds = started.elapsed().as_secs_f64();
 
     // Everything that can fail before the first file is written; each file is atomic.
-    let json = serde_json::to_string_pretty(&topology_json(&map, &topo, None))? + "\n";
-    let svg = topology_svg(&map, &topo)?;
+    // (The two texts and then the three files are made side by side.)
+    let (json, svg) = rayon::join(
+        || serde_json::to_string_pretty(&topology_json(&map, &topo, None)),
+        || topology_svg(&map, &topo),
+    );
+    let (json, svg) = (json? + "\n", svg?);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    write_rooms_png(&args.out.join("rooms.png"), &segmentation)?;
-    write_text(&args.out.join("topology.json"), &json)?;
-    write_text(&args.out.join("topology.svg"), &svg)?;
+    let (png, (json, svg)) = rayon::join(
+        || write_rooms_png(&args.out.join("rooms.png"), &segmentation),
+        || {
+            rayon::join(
+                || write_text(&args.out.join("topology.json"), &json),
+                || write_text(&args.out.join("topology.svg"), &svg),
+            )
+        },
+    );
+    png?;
+    json?;
+    svg?;
     println!(
         "map          {} x {} cells of {} m",
         map.width, map.height, map.resolution_m

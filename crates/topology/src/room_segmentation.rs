@@ -439,43 +439,60 @@ fn watershed(
     for k in 1..start.len() {
         start[k] += start[k - 1];
     }
-    let mut order = vec![0usize; start[max_level + 1]];
+    let mut order = vec![0u32; start[max_level + 1]];
     for i in (0..n).filter(|&i| free[i]) {
         let slot = &mut start[max_level - level[i] as usize];
-        order[*slot] = i;
+        order[*slot] = i as u32;
         *slot += 1;
     }
 
-    let mut basin_of = vec![NONE; n];
+    // Each cell's level and basin side by side: the flooding visits cells all over the
+    // grid, and a neighbour's two values then share a cache line. Indices and the width in
+    // 32 bits: their division is the cheaper one.
+    let mut cell: Vec<[u32; 2]> = level.iter().map(|&l| [l, NONE]).collect();
+    let (w32, h32) = (w as u32, h as u32);
     let mut peaks: Vec<u32> = Vec::new();
     let mut first_meeting: HashMap<u64, Saddle, BuildHasherDefault<PairHasher>> =
         HashMap::default();
     for &i in &order {
-        let (c, r) = (i % w, i / w);
+        let (c, r) = (i % w32, i / w32);
         // The neighbour basin reached by steepest ascent, and every other one touched.
         let mut best: Option<(u32, u32)> = None;
         let mut touched = [NONE; 4];
         let mut touched_count = 0;
-        for_each_neighbour4(c, r, w, h, |j| {
-            let b = basin_of[j];
+        let mut visit = |j: u32| {
+            let [lvl, b] = cell[j as usize];
             if b == NONE {
                 return;
             }
-            if best.is_none_or(|(lvl, _)| level[j] > lvl) {
-                best = Some((level[j], b));
+            if best.is_none_or(|(l, _)| lvl > l) {
+                best = Some((lvl, b));
             }
             if !touched[..touched_count].contains(&b) {
                 touched[touched_count] = b;
                 touched_count += 1;
             }
-        });
+        };
+        if c > 0 {
+            visit(i - 1);
+        }
+        if c + 1 < w32 {
+            visit(i + 1);
+        }
+        if r > 0 {
+            visit(i - w32);
+        }
+        if r + 1 < h32 {
+            visit(i + w32);
+        }
+        let i = i as usize;
         match best {
             None => {
-                basin_of[i] = peaks.len() as u32;
+                cell[i][1] = peaks.len() as u32;
                 peaks.push(level[i]);
             }
             Some((_, b)) => {
-                basin_of[i] = b;
+                cell[i][1] = b;
                 for &other in &touched[..touched_count] {
                     if other != b {
                         let (lo, hi) = (b.min(other), b.max(other));
@@ -491,6 +508,7 @@ fn watershed(
             }
         }
     }
+    let basin_of: Vec<u32> = cell.iter().map(|&[_, b]| b).collect();
     let mut saddles: Vec<Saddle> = first_meeting.into_values().collect();
     saddles.sort_by(|x, y| y.level.cmp(&x.level).then(x.cell.cmp(&y.cell)));
     (basin_of, peaks, saddles)
