@@ -1,7 +1,7 @@
 //! The paper's room model: a rectangle where the room is rectangular, its outline polygon
 //! otherwise.
 
-use crate::free_space::FreeSpace;
+use crate::free_space::{FreeSpace, col_row};
 use hybridmap_geometry::{Point2, Polygon2, Vector2, convex_hull};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -151,21 +151,24 @@ fn room_shape(
 ) -> Option<RoomShape> {
     let w = space.width;
     let res = space.resolution_m;
-    let &first = cells.first()?;
+    if cells.is_empty() {
+        return None;
+    }
     // Cells come in scan order: rows ascending, columns ascending within a row.
+    // Each cell's column and row, once: the loops below would each divide again.
+    let xy: Vec<(usize, usize)> = cells.iter().map(|&i| col_row(i, w)).collect();
     let (mut sc, mut sr) = (0.0, 0.0);
     let mut corners = Vec::new();
     let (mut c_lo, mut c_hi) = (usize::MAX, 0);
     let mut row_start = 0;
-    for (k, &i) in cells.iter().enumerate() {
-        let (c, r) = (i % w, i / w);
+    for (k, &(c, r)) in xy.iter().enumerate() {
         sc += c as f64 + 0.5;
         sr += r as f64 + 0.5;
         c_lo = c_lo.min(c);
         c_hi = c_hi.max(c);
-        let row_ends = cells.get(k + 1).is_none_or(|&j| j / w != r);
+        let row_ends = xy.get(k + 1).is_none_or(|&(_, r1)| r1 != r);
         if row_ends {
-            let (c0, c1) = (cells[row_start] % w, c);
+            let (c0, c1) = (xy[row_start].0, c);
             for (x, dy) in [(c0, 0), (c0, 1), (c1 + 1, 0), (c1 + 1, 1)] {
                 corners.push(space.grid_point_to_world(x as f64, (r + dy) as f64));
             }
@@ -175,8 +178,8 @@ fn room_shape(
     let k = cells.len() as f64;
     let centroid = space.grid_point_to_world(sc / k, sr / k);
     let rectangle = min_area_rectangle(&corners)?;
-    let (r_lo, r_hi) = (first / w, cells[cells.len() - 1] / w);
-    let outline_cells = outer_outline(cells, w, (c_lo, r_lo), (c_hi, r_hi));
+    let (r_lo, r_hi) = (xy[0].1, xy[xy.len() - 1].1);
+    let outline_cells = outer_outline(&xy, (c_lo, r_lo), (c_hi, r_hi));
     let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
     let outline = Polygon2::new(
         simplified
@@ -189,7 +192,7 @@ fn room_shape(
     } else {
         0.0
     };
-    let rectangle = tightened(&rectangle, space, cells, config.min_side_fill);
+    let rectangle = tightened(&rectangle, space, &xy, config.min_side_fill);
     Some(RoomShape {
         id,
         outline,
@@ -201,13 +204,13 @@ fn room_shape(
     })
 }
 
-/// `rectangle` (around `cells`) with each side moved in to the outermost line of cells
+/// `rectangle` (around the cells at columns and rows `cells`) with each side moved in to the outermost line of cells
 /// parallel to it that holds at least `min_fill` of the fullest line (see
 /// [`ShapeConfig::min_side_fill`]).
 fn tightened(
     rectangle: &RoomRectangle,
     space: &FreeSpace,
-    cells: &[usize],
+    cells: &[(usize, usize)],
     min_fill: f64,
 ) -> RoomRectangle {
     if min_fill <= 0.0 || cells.is_empty() {
@@ -223,8 +226,8 @@ fn tightened(
     );
     let mut along_u = vec![0usize; nu];
     let mut along_v = vec![0usize; nv];
-    for &i in cells {
-        let d = space.cell_center(i) - rectangle.center;
+    for &(c, r) in cells {
+        let d = space.grid_point_to_world(c as f64 + 0.5, r as f64 + 0.5) - rectangle.center;
         let a = (((d.dot(&u) + half_w) / res).floor().max(0.0) as usize).min(nu - 1);
         let b = (((d.dot(&v) + half_d) / res).floor().max(0.0) as usize).min(nv - 1);
         along_u[a] += 1;
@@ -251,13 +254,12 @@ fn tightened(
     }
 }
 
-/// The outer boundary of a 4-connected set of cells (row-major indices in scan order, in a
-/// grid `width` wide, within the cell bounds `lo..=hi`) as a closed, counter-clockwise loop
+/// The outer boundary of a 4-connected set of cells (columns and rows, in scan order,
+/// within the cell bounds `lo..=hi`) as a closed, counter-clockwise loop
 /// of lattice corners `(col, row)`: cell edges with the set on their left, chained from the
 /// bottom edge of the first cell, which lies on the outer boundary.
 fn outer_outline(
-    cells: &[usize],
-    width: usize,
+    cells: &[(usize, usize)],
     lo: (usize, usize),
     hi: (usize, usize),
 ) -> Vec<(f64, f64)> {
@@ -265,8 +267,8 @@ fn outer_outline(
     let bw = hi.0 - lo.0 + 3;
     let bh = hi.1 - lo.1 + 3;
     let mut mask = vec![false; bw * bh];
-    for &i in cells {
-        let (c, r) = (i % width - lo.0 + 1, i / width - lo.1 + 1);
+    for &(c, r) in cells {
+        let (c, r) = (c - lo.0 + 1, r - lo.1 + 1);
         mask[r * bw + c] = true;
     }
     let has = |c: usize, r: usize| mask[r * bw + c];
@@ -304,7 +306,7 @@ fn outer_outline(
     let Some(&first) = cells.first() else {
         return Vec::new();
     };
-    let start = ((first % width - lo.0 + 1), (first / width - lo.1 + 1));
+    let start = (first.0 - lo.0 + 1, first.1 - lo.1 + 1);
     let start_idx = start.1 * cw + start.0;
     let mut pts = Vec::new();
     let mut at = start_idx;
