@@ -177,22 +177,33 @@ fn room_shape(
     }
     let k = cells.len() as f64;
     let centroid = space.grid_point_to_world(sc / k, sr / k);
-    let rectangle = min_area_rectangle(&corners)?;
     let (r_lo, r_hi) = (xy[0].1, xy[xy.len() - 1].1);
-    let outline_cells = outer_outline(&xy, (c_lo, r_lo), (c_hi, r_hi));
-    let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
-    let outline = Polygon2::new(
-        simplified
-            .iter()
-            .map(|&(x, y)| space.grid_point_to_world(x, y))
-            .collect(),
+    // The rectangle and the outline side by side: a hallway's take most of the time of all
+    // rooms, and would otherwise hold one thread while the other ran out of rooms.
+    let (rectangles, outline) = rayon::join(
+        || {
+            let rectangle = min_area_rectangle(&corners)?;
+            let tight = tightened(&rectangle, space, &xy, config.min_side_fill);
+            Some((rectangle, tight))
+        },
+        || {
+            let outline_cells = outer_outline(&xy, (c_lo, r_lo), (c_hi, r_hi));
+            let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
+            Polygon2::new(
+                simplified
+                    .iter()
+                    .map(|&(x, y)| space.grid_point_to_world(x, y))
+                    .collect(),
+            )
+        },
     );
+    let (rectangle, tight) = rectangles?;
     let rectangularity = if rectangle.area() > 0.0 {
         (outline.area() / rectangle.area()).min(1.0)
     } else {
         0.0
     };
-    let rectangle = tightened(&rectangle, space, &xy, config.min_side_fill);
+    let rectangle = tight;
     Some(RoomShape {
         id,
         outline,
