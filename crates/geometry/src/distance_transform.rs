@@ -4,15 +4,14 @@ use rayon::prelude::*;
 
 /// Squared Euclidean distance, in cells, from every cell of a `w` x `h` row-major grid to
 /// the nearest cell that is not `free`, by Felzenszwalb and Huttenlocher's separable
-/// transform (exact, linear time, in integers). A grid with no blocked cell gives `1e20`
-/// everywhere.
+/// transform (exact, linear time). A grid with no blocked cell gives `1e20` everywhere.
 ///
 /// The first pass, along columns, is on a binary image, so it is two sweeps counting the
 /// cells since the last blocked one (row by row, cache-friendly); the second, along rows,
-/// is the lower envelope of parabolas, rows in parallel, with the intersections compared
-/// as exact fractions instead of divided out.
+/// is the lower envelope of parabolas, rows in parallel.
 pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64> {
     const FAR: u32 = u32::MAX / 4;
+    let inf = 1e20;
     let mut run = vec![FAR; w * h];
     for r in 0..h {
         for c in 0..w {
@@ -32,107 +31,61 @@ pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64>
             run[i] = run[i].min(run[i + w] + 1);
         }
     }
-    let mut out = vec![0.0; w * h];
+    let mut g: Vec<f64> = run
+        .iter()
+        .map(|&d| {
+            if d >= FAR {
+                inf
+            } else {
+                f64::from(d) * f64::from(d)
+            }
+        })
+        .collect();
     if w > 0 {
-        out.par_chunks_mut(w).zip(run.par_chunks(w)).for_each_init(
-            || {
-                (
-                    vec![0i64; w],
-                    vec![0i64; w],
-                    vec![0usize; w],
-                    vec![Bound::Below; w + 1],
-                )
-            },
-            |(line, d, v, z), (out, run)| {
-                for (f, &r) in line.iter_mut().zip(run) {
-                    *f = if r >= FAR {
-                        NONE
-                    } else {
-                        i64::from(r) * i64::from(r)
-                    };
-                }
-                dt_1d(line, d, v, z);
-                for (o, &dq) in out.iter_mut().zip(d.iter()) {
-                    *o = if dq >= NONE { 1e20 } else { dq as f64 };
-                }
+        g.par_chunks_mut(w).for_each_init(
+            || (vec![0.0; w], vec![0usize; w], vec![0.0; w + 1]),
+            |(line, v, z), row| {
+                line.copy_from_slice(row);
+                dt_1d(line, row, v, z);
             },
         );
     }
-    out
+    g
 }
 
-/// The value of a column with no blocked cell: above any squared distance of a grid up to
-/// 2^19 cells wide plus its own parabola, and small enough that the products of
-/// [`Bound::le`] stay within 128 bits with ease.
-const NONE: i64 = 1 << 42;
-
-/// Where one parabola of the lower envelope gives way to the next: a rational
-/// `numerator / denominator` (denominator positive), or an end of the line. Exact, so the
-/// transform is exact on any grid.
-#[derive(Debug, Clone, Copy)]
-enum Bound {
-    Below,
-    At(i64, i64),
-    Above,
-}
-
-impl Bound {
-    /// Whether `n / d` (d > 0) is at most this bound.
-    fn at_least(self, n: i64, d: i64) -> bool {
-        match self {
-            Bound::Below => false,
-            Bound::At(bn, bd) => i128::from(n) * i128::from(bd) <= i128::from(bn) * i128::from(d),
-            Bound::Above => true,
-        }
-    }
-
-    /// Whether this bound lies below the integer `q`.
-    fn below(self, q: i64) -> bool {
-        match self {
-            Bound::Below => true,
-            Bound::At(n, d) => i128::from(n) < i128::from(q) * i128::from(d),
-            Bound::Above => false,
-        }
-    }
-}
-
-/// One dimension of the squared distance transform: lower envelope of parabolas, in
-/// integers. `d` receives the result; `v` and `z` are scratch buffers of `f.len()` and
-/// `f.len() + 1` entries.
-fn dt_1d(f: &[i64], d: &mut [i64], v: &mut [usize], z: &mut [Bound]) {
+/// One dimension of the squared distance transform: lower envelope of parabolas. `v` and
+/// `z` are scratch buffers of `f.len()` and `f.len() + 1` entries.
+fn dt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     if n == 0 {
         return;
     }
     let mut k = 0usize;
     v[0] = 0;
-    z[0] = Bound::Below;
-    z[1] = Bound::Above;
-    // The intersection of the parabolas from q and p (q > p): numerator and denominator.
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
     let parabola = |q: usize, p: usize| {
-        let (qi, pi) = (q as i64, p as i64);
-        ((f[q] + qi * qi) - (f[p] + pi * pi), 2 * (qi - pi))
+        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
     };
     for q in 1..n {
-        let (mut sn, mut sd) = parabola(q, v[k]);
-        // z[0] is below everything, so this stops at k = 0 at the latest.
-        while z[k].at_least(sn, sd) {
+        let mut s = parabola(q, v[k]);
+        // z[0] is minus infinity, so this stops at k = 0 at the latest.
+        while s <= z[k] {
             k -= 1;
-            (sn, sd) = parabola(q, v[k]);
+            s = parabola(q, v[k]);
         }
         k += 1;
         v[k] = q;
-        z[k] = Bound::At(sn, sd);
-        z[k + 1] = Bound::Above;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
     }
     k = 0;
     for (q, dq) in d.iter_mut().enumerate() {
-        while z[k + 1].below(q as i64) {
+        while z[k + 1] < q as f64 {
             k += 1;
         }
         let p = v[k];
-        let gap = q as i64 - p as i64;
-        *dq = gap * gap + f[p];
+        *dq = (q as f64 - p as f64).powi(2) + f[p];
     }
 }
 
