@@ -39,6 +39,10 @@ pub struct PlanesConfig {
     /// Coplanar merge: points of no region within `inlier_m` of a surface's plane join the
     /// surface when the raster connects them to it (the sparse far parts of a floor).
     pub adopt_loose_points: bool,
+    /// ... when they lie at most this far beyond the box of the group's regions in its
+    /// plane: the sparse parts of a surface adjoin its region, and strays farther out only
+    /// grow the raster, whose every cell costs time.
+    pub loose_reach_m: f64,
     /// Raster on a plane that decides what is one surface: cell edge.
     pub surface_grid_m: f64,
     /// A crossing plane separates surfaces of a plane when it extends at least this far
@@ -98,6 +102,7 @@ impl Default for PlanesConfig {
             merge_angle_deg: 4.0,
             merge_offset_m: 0.04,
             adopt_loose_points: true,
+            loose_reach_m: 1.5,
             surface_grid_m: 0.05,
             barrier_depth_m: 1.0,
             barrier_reach_m: 0.3,
@@ -138,6 +143,12 @@ impl PlanesConfig {
             return Some(format!(
                 "fine_cell_m must be 0 or positive, not {}",
                 self.fine_cell_m
+            ));
+        }
+        if self.loose_reach_m.is_nan() || self.loose_reach_m < 0.0 {
+            return Some(format!(
+                "loose_reach_m must be 0 or more, not {}",
+                self.loose_reach_m
             ));
         }
         if self.min_cell_points < 3 {

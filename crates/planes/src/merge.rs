@@ -301,6 +301,12 @@ impl Context<'_> {
                 }
             });
         }
+        // Within reach of the box of the regions only.
+        let reach = nalgebra::Vector2::repeat(cfg.loose_reach_m);
+        let (near_lo, near_hi) = (lo - reach, hi + reach);
+        loose.retain(|(_, _, q)| {
+            q.x >= near_lo.x && q.y >= near_lo.y && q.x <= near_hi.x && q.y <= near_hi.y
+        });
         for (_, _, q) in &loose {
             lo = lo.inf(q);
             hi = hi.sup(q);
