@@ -234,6 +234,18 @@ pub fn room_colour(id: u32) -> (u8, u8, u8) {
 /// doors in red, and the graph's nodes and edges. One SVG unit is one map cell; y points
 /// down as in the image.
 pub fn topology_svg(map: &OccupancyMap, topo: &TopologicalMap) -> Result<String> {
+    topology_svg_over(map, &map_image(map)?, topo)
+}
+
+/// The map as the PNG [`topology_svg_over`] draws on, base64-encoded: it needs only the
+/// map, so it can be made while the rooms are found.
+pub fn map_image(map: &OccupancyMap) -> Result<String> {
+    let png = png_bytes(map).map_err(|m| anyhow::anyhow!(m))?;
+    Ok(base64::engine::general_purpose::STANDARD.encode(&png))
+}
+
+/// [`topology_svg`] over the map image `b64` from [`map_image`].
+pub fn topology_svg_over(map: &OccupancyMap, b64: &str, topo: &TopologicalMap) -> Result<String> {
     let (w, h) = (map.width as f64, map.height as f64);
     let res = map.resolution_m;
     let map_from_world = map.origin.inverse();
@@ -241,8 +253,6 @@ pub fn topology_svg(map: &OccupancyMap, topo: &TopologicalMap) -> Result<String>
         let local = map_from_world.transform_point(p);
         (local.x / res, h - local.y / res)
     };
-    let png = png_bytes(map).map_err(|m| anyhow::anyhow!(m))?;
-    let b64 = base64::engine::general_purpose::STANDARD.encode(&png);
     let mut s = String::new();
     use std::fmt::Write as _;
     let stroke = (w.max(h) / 400.0).max(1.0);

@@ -2,7 +2,8 @@
 
 use anyhow::{Context, Result};
 use hybridmap::topology_out::{
-    free_space_of, read_input_map, topology_json, topology_svg, write_rooms_png, write_text,
+    free_space_of, map_image, read_input_map, topology_json, topology_svg_over, write_rooms_png,
+    write_text,
 };
 use hybridmap_topology::graph::{TopologyConfig, topological_map};
 use std::path::PathBuf;
@@ -39,14 +40,16 @@ pub fn run(args: &Args) -> Result<()> {
             args.map.display()
         );
     }
-    let (topo, segmentation) = topological_map(&space, &cfg);
+    // The map's image for the SVG beside the segmentation, which leaves a core idle often.
+    let ((topo, segmentation), image) =
+        rayon::join(|| topological_map(&space, &cfg), || map_image(&map));
     let seconds = started.elapsed().as_secs_f64();
 
     // Everything that can fail before the first file is written; each file is atomic.
     // (The two texts and then the three files are made side by side.)
     let (json, svg) = rayon::join(
         || serde_json::to_string_pretty(&topology_json(&map, &topo, None)),
-        || topology_svg(&map, &topo),
+        || topology_svg_over(&map, &image?, &topo),
     );
     let (json, svg) = (json? + "\n", svg?);
     std::fs::create_dir_all(&args.out)
