@@ -138,12 +138,12 @@ impl OwnedCells {
     /// The index of cell `k` in the box, if inside.
     fn index(&self, k: &CellKey) -> Option<usize> {
         let mut c = 0usize;
-        for a in 0..3 {
-            let v = i64::from(k[a]) - i64::from(self.lo[a]);
-            if v < 0 || v as usize >= self.dims[a] {
+        for ((&k, &lo), &dim) in k.iter().zip(&self.lo).zip(&self.dims) {
+            let v = i64::from(k) - i64::from(lo);
+            if v < 0 || v as usize >= dim {
                 return None;
             }
-            c = c * self.dims[a] + v as usize;
+            c = c * dim + v as usize;
         }
         Some(c)
     }

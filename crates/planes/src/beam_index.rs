@@ -25,7 +25,8 @@ pub struct BeamIndex {
 /// bin of slack every query allows.
 fn bin_of(d: [f32; 3]) -> Option<u32> {
     let horizontal = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    if !(horizontal + d[2].abs() > 1e-9) {
+    // Also false for NaN.
+    if horizontal.is_nan() || d[2].is_nan() || horizontal + d[2].abs() <= 1e-9 {
         return None;
     }
     let el = fast_atan2(d[2], horizontal) + std::f32::consts::FRAC_PI_2;
