@@ -92,51 +92,74 @@ impl BeamIndex {
         }
     }
 
-    /// Calls `f` with the index and position of every point whose direction lies within
-    /// `half_angle_rad` (plus a bin) of `axis` (a unit vector), bin by bin.
-    pub fn for_each_in_cone(
+    /// Calls `f` with the index and position of every point whose direction from `sensor`
+    /// may meet the box `[lo, hi]` (and more; bin by bin), or returns `false` without a call
+    /// when the sensor lies above or below the box, inside its footprint, where azimuth
+    /// does not bound the box. The bins visited span the box's own range of azimuth and
+    /// elevation, plus a bin: tighter than a cone around it for a long, flat box such as a
+    /// wall.
+    pub fn for_each_towards_box(
         &self,
-        axis: &Vector3,
-        half_angle_rad: f64,
+        sensor: &Point3,
+        lo: &Vector3,
+        hi: &Vector3,
         mut f: impl FnMut(u32, &[f32; 3]),
-    ) {
-        let el = axis.z.clamp(-1.0, 1.0).asin();
-        let reach = half_angle_rad + BIN_RAD;
-        let (lo, hi) = (el - reach, el + reach);
+    ) -> bool {
+        let (ox, oy, oz) = (sensor.x, sensor.y, sensor.z);
+        if ox >= lo.x && ox <= hi.x && oy >= lo.y && oy <= hi.y {
+            return false;
+        }
+        // Horizontal distances from the sensor to the box's footprint, nearest and farthest.
+        let dx_near = (lo.x - ox).max(ox - hi.x).max(0.0);
+        let dy_near = (lo.y - oy).max(oy - hi.y).max(0.0);
+        let near = dx_near.hypot(dy_near);
+        let far = (lo.x - ox)
+            .abs()
+            .max((hi.x - ox).abs())
+            .hypot((lo.y - oy).abs().max((hi.y - oy).abs()));
+        // Elevation is highest at the top and the nearest horizontal distance when the top
+        // is above the sensor (else at the farthest), lowest likewise at the bottom.
+        let (dz_top, dz_bottom) = (hi.z - oz, lo.z - oz);
+        let el_hi = dz_top.atan2(if dz_top > 0.0 { near } else { far });
+        let el_lo = dz_bottom.atan2(if dz_bottom > 0.0 { far } else { near });
+        // Azimuth: the footprint's corners bound it, the sensor being outside the footprint;
+        // measured from the direction to its centre, so no range wraps.
+        let centre = ((lo.y + hi.y) / 2.0 - oy).atan2((lo.x + hi.x) / 2.0 - ox);
+        let (mut az_lo, mut az_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (x, y) in [(lo.x, lo.y), (lo.x, hi.y), (hi.x, lo.y), (hi.x, hi.y)] {
+            let a = (y - oy).atan2(x - ox);
+            let rel = (a - centre + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            az_lo = az_lo.min(rel);
+            az_hi = az_hi.max(rel);
+        }
+        if !(el_lo.is_finite() && el_hi.is_finite() && az_lo.is_finite() && az_hi.is_finite()) {
+            return false;
+        }
         let (e_lo, e_hi) = (
-            bin_index(lo + std::f64::consts::FRAC_PI_2, ELEVATION_BINS),
-            bin_index(hi + std::f64::consts::FRAC_PI_2, ELEVATION_BINS),
+            bin_index(
+                el_lo - BIN_RAD + std::f64::consts::FRAC_PI_2,
+                ELEVATION_BINS,
+            ),
+            bin_index(
+                el_hi + BIN_RAD + std::f64::consts::FRAC_PI_2,
+                ELEVATION_BINS,
+            ),
         );
-        // Azimuth half-width: wider towards the poles, all of it over a pole.
-        let widest = lo.abs().max(hi.abs());
-        let full = widest >= std::f64::consts::FRAC_PI_2 - 1e-6 || reach >= std::f64::consts::PI;
-        let half_az = if full {
-            std::f64::consts::PI
-        } else {
-            (reach / widest.cos()).min(std::f64::consts::PI)
-        };
-        let az = axis.y.atan2(axis.x) + std::f64::consts::PI;
-        let a_count = if half_az >= std::f64::consts::PI {
-            AZIMUTH_BINS
-        } else {
-            ((2.0 * half_az / BIN_RAD).ceil() as usize + 2).min(AZIMUTH_BINS)
-        };
-        let a_first = if a_count == AZIMUTH_BINS {
-            0
-        } else {
-            let first = ((az - half_az) / BIN_RAD).floor() as i64 - 1;
-            first.rem_euclid(AZIMUTH_BINS as i64) as usize
-        };
+        let first = ((centre + az_lo + std::f64::consts::PI) / BIN_RAD).floor() as i64 - 1;
+        let last = ((centre + az_hi + std::f64::consts::PI) / BIN_RAD).floor() as i64 + 1;
+        let a_count = ((last - first + 1).max(1) as usize).min(AZIMUTH_BINS);
+        let a_first = first.rem_euclid(AZIMUTH_BINS as i64) as usize;
         for e in e_lo..=e_hi {
             for k in 0..a_count {
-                let a = (a_first + k) % AZIMUTH_BINS;
-                let b = e * AZIMUTH_BINS + a;
+                let b = e * AZIMUTH_BINS + (a_first + k) % AZIMUTH_BINS;
                 let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
                 for (i, p) in self.order[lo..hi].iter().zip(&self.points[lo..hi]) {
                     f(*i, p);
                 }
             }
         }
+        true
     }
 
     /// Calls `f` with the index and position of every point whose direction may have a
@@ -227,26 +250,43 @@ mod tests {
     }
 
     #[test]
-    fn the_cone_finds_exactly_the_points_towards_it() {
-        let sensor = Point3::new(1.0, 2.0, 1.0);
-        let points = sphere(sensor, 2, 3.0);
-        let index = BeamIndex::new(&points, 0..points.len(), sensor);
-        for (axis, half) in [
-            (Vector3::new(1.0, 0.2, 0.1), 0.2),
-            (Vector3::new(-1.0, -0.01, 0.0), 0.3),
-            (Vector3::new(0.1, 0.1, 1.0), 0.4),
-            (Vector3::new(0.3, -0.5, -0.8), 0.05),
+    fn the_box_query_finds_every_point_inside_the_box() {
+        for sensor in [
+            Point3::new(1.0, 2.0, 1.0),
+            Point3::new(-3.0, 0.5, 2.5),
+            Point3::new(0.2, -4.0, -1.0),
         ] {
-            let axis = axis.normalize();
-            let mut seen = vec![false; points.len()];
-            index.for_each_in_cone(&axis, half, |i, _| seen[i as usize] = true);
-            for (k, p) in points.iter().enumerate() {
-                let d = Vector3::new(p[0].into(), p[1].into(), p[2].into()) - sensor.coords;
-                if d.normalize().dot(&axis) >= half.cos() {
-                    assert!(seen[k], "missed a point in the cone around {axis:?}");
+            let points = sphere(sensor, 1, 4.0);
+            let index = BeamIndex::new(&points, 0..points.len(), sensor);
+            for (lo, hi) in [
+                (Vector3::new(2.0, -1.0, 0.0), Vector3::new(3.0, 6.0, 2.5)),
+                (Vector3::new(-2.0, 3.0, -1.0), Vector3::new(4.0, 3.2, 3.0)),
+                (Vector3::new(-9.0, -9.0, 0.0), Vector3::new(-1.0, 9.0, 0.1)),
+                (Vector3::new(0.9, 1.9, -5.0), Vector3::new(1.1, 2.1, -4.0)),
+            ] {
+                let mut seen = vec![false; points.len()];
+                let visited =
+                    index.for_each_towards_box(&sensor, &lo, &hi, |i, _| seen[i as usize] = true);
+                let inside = |p: &[f32; 3]| {
+                    (0..3).all(|k| f64::from(p[k]) >= lo[k] && f64::from(p[k]) <= hi[k])
+                };
+                let over =
+                    sensor.x >= lo.x && sensor.x <= hi.x && sensor.y >= lo.y && sensor.y <= hi.y;
+                assert_eq!(visited, !over);
+                if !visited {
+                    continue;
                 }
+                // Points on the sphere inside the box: their directions are the box's.
+                let mut any = 0;
+                for (k, p) in points.iter().enumerate() {
+                    if inside(p) {
+                        any += 1;
+                        assert!(seen[k], "missed {p:?} in {lo:?} {hi:?} from {sensor:?}");
+                    }
+                }
+                assert!(any > 0 || seen.iter().filter(|s| **s).count() < points.len() / 2);
+                assert!(seen.iter().filter(|s| **s).count() < points.len());
             }
-            assert!(seen.iter().filter(|s| **s).count() < points.len() / 2);
         }
     }
 

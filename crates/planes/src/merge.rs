@@ -416,7 +416,6 @@ impl Context<'_> {
             }
             let sign = s_o.signum();
             let reach = s_o.abs() - margin;
-            let cone = cone_towards(&o, extent, grid.cell_m);
             // In single precision, relative to the sensor: 5 cm cells need no more.
             let (nf, df) = (n.map(|v| (v * sign) as f32), (plane.d * sign) as f32);
             let (mf, rf) = (margin as f32, reach as f32);
@@ -433,7 +432,7 @@ impl Context<'_> {
             let inv_cell = (1.0 / grid.cell_m) as f32;
             let (gw, gh) = (grid.width, grid.height);
             let (through, shadow) = (&mut grid.through, &mut grid.shadow);
-            let visit = |i: u32, p: &[f32; 3]| {
+            let mut visit = |i: u32, p: &[f32; 3]| {
                 let sf = nf.x * p[0] + nf.y * p[1] + nf.z * p[2] - df;
                 let beyond = sf < -mf;
                 if !(beyond || (sf > mf && sf < rf)) {
@@ -460,40 +459,16 @@ impl Context<'_> {
                 };
                 *count = count.saturating_add(1);
             };
-            // Only beams towards the plane's extent can mark it: those in a cone around it,
-            // or where there is none (the sensor above a floor), those heading for the plane.
-            match cone {
-                Some((axis, half_angle)) => beams.for_each_in_cone(&axis, half_angle, visit),
-                None => beams.for_each_heading(&(-n * sign), visit),
+            // Only beams towards the plane's extent can mark it: those within its range of
+            // azimuth and elevation, or where azimuth does not bound it (the sensor above a
+            // floor), those heading for the plane.
+            let (lo, hi) = (
+                extent.min.coords.add_scalar(-grid.cell_m),
+                extent.max.coords.add_scalar(grid.cell_m),
+            );
+            if !beams.for_each_towards_box(&o, &lo, &hi, &mut visit) {
+                beams.for_each_heading(&(-n * sign), &mut visit);
             }
         }
     }
-}
-
-/// The directions from a sensor that meet a box grown by `margin`: the axis towards its
-/// centre and the half angle; `None` when the sensor is inside the box or the cone would
-/// take more than a hemisphere.
-fn cone_towards(
-    o: &nalgebra::Point3<f64>,
-    b: &Aabb,
-    margin: f64,
-) -> Option<(nalgebra::Vector3<f64>, f64)> {
-    let (lo, hi) = (
-        b.min.coords.add_scalar(-margin),
-        b.max.coords.add_scalar(margin),
-    );
-    if (0..3).all(|i| o[i] >= lo[i] && o[i] <= hi[i]) {
-        return None;
-    }
-    let axis = ((lo + hi) / 2.0 - o.coords).try_normalize(1e-9)?;
-    let mut cos = 1.0f64;
-    for k in 0..8 {
-        let corner = nalgebra::Vector3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
-        cos = cos.min((corner - o.coords).try_normalize(1e-9)?.dot(&axis));
-    }
-    (cos > 0.0).then(|| (axis, cos.acos() + 0.01))
 }
