@@ -1,7 +1,7 @@
 //! `hybridmap planes`: planes from 3D scans, classified, and the room outline.
 
 use anyhow::{Context, Result};
-use hybridmap::planes_out::{OUTPUT_FILES, PlanesJson, write_outputs};
+use hybridmap::planes_out::{OUTPUT_FILES, write_outputs};
 use hybridmap::planes_truth::{evaluate, load_truth};
 use hybridmap::scan_input::{InputOptions, is_index, load_scans};
 use hybridmap_formats::write_atomically;
@@ -100,7 +100,6 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let write_s = t.elapsed().as_secs_f64();
 
-    let json = PlanesJson::of(&map);
     println!(
         "input        {} scans, {} points",
         loaded.len(),
@@ -109,7 +108,7 @@ pub fn run(args: &Args) -> Result<()> {
     println!(
         "planes       {} ({} points on planes)",
         map.planes.len(),
-        json.points_on_planes
+        map.point_planes.iter().filter(|&&p| p >= 0).count()
     );
     for label in [
         PlaneLabel::Floor,

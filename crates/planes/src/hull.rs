@@ -44,11 +44,16 @@ impl PlaneBasis {
 /// The convex hull of many points, computed from the extreme points of each row of height
 /// `row_m` (in `y`): exact up to `row_m`, and linear in the number of points.
 pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> Vec<Point2> {
-    let pts: Vec<Point2> = points
-        .filter(|p| p.x.is_finite() && p.y.is_finite())
-        .collect();
-    let (lo, hi) = pts
+    let pts: Vec<Point2> = points.collect();
+    convex_hull_of_rows(&pts, row_m)
+}
+
+/// [`convex_hull_by_rows`] of a slice; non-finite points are left out.
+pub fn convex_hull_of_rows(points: &[Point2], row_m: f64) -> Vec<Point2> {
+    let finite = |p: &&Point2| p.x.is_finite() && p.y.is_finite();
+    let (lo, hi) = points
         .iter()
+        .filter(finite)
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.y), b.max(p.y))
         });
@@ -56,7 +61,7 @@ pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> 
     let mut extremes: Vec<Point2> = Vec::new();
     if rows_needed.is_finite() && rows_needed < 2e5 {
         let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; rows_needed as usize + 1];
-        for p in &pts {
+        for p in points.iter().filter(finite) {
             let row = &mut rows[((p.y - lo) / row_m) as usize];
             match row {
                 Some((l, h)) => {
@@ -72,7 +77,7 @@ pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> 
         }
         extremes.extend(rows.iter().flatten().flat_map(|(l, h)| [*l, *h]));
     } else {
-        extremes = pts;
+        extremes = points.iter().filter(finite).copied().collect();
     }
     convex_hull(&extremes)
 }

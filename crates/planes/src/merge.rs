@@ -14,7 +14,7 @@ use crate::assign::{distance, moments_of, point};
 use crate::barriers::{crosses, mark_barriers};
 use crate::beam_index::BeamIndex;
 use crate::config::PlanesConfig;
-use crate::hull::{HULL_ROW_M, Hull, PlaneBasis, convex_hull_by_rows, hull_of};
+use crate::hull::{HULL_ROW_M, Hull, PlaneBasis, convex_hull_of_rows, hull_of};
 use crate::input::{Aabb, ScanSet};
 use crate::loose_points::LoosePoints;
 use crate::moments::{Moments, PlaneFit};
@@ -53,10 +53,7 @@ impl RegionInfo {
             .iter()
             .map(|&i| basis.coords_of(&point(&points[i as usize])))
             .collect();
-        let hull = hull_of(
-            &basis,
-            convex_hull_by_rows(projected.iter().copied(), HULL_ROW_M),
-        );
+        let hull = hull_of(&basis, convex_hull_of_rows(&projected, HULL_ROW_M));
         let footprint = footprint_cells(&projected)
             .into_iter()
             .map(|(x, y)| {
