@@ -317,10 +317,15 @@ impl PlaneGrid {
             i
         }
         let large = |c: usize| strict[c] >= 0 && sizes[strict[c] as usize] >= large_cells;
-        let reach_large =
-            self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells);
-        let mut seen = vec![false; n_cells];
-        for start in 0..n_cells {
+        // (Most small planes have no large set: nothing to reach on from.)
+        let any_large = sizes.iter().any(|&s| s >= large_cells);
+        let reach_large = if any_large {
+            self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells)
+        } else {
+            Vec::new()
+        };
+        let mut seen = vec![false; if any_large { n_cells } else { 0 }];
+        for start in (0..n_cells).filter(|_| any_large) {
             if seen[start] || reach_large[start] != 0 || !large(start) {
                 continue;
             }
@@ -362,7 +367,9 @@ impl PlaneGrid {
         // Occupied barrier cells take the surface that holds the most points in the cells
         // around them (a wall's foot goes to the floor in front of it, not to what was seen
         // through a door beyond).
-        let snapshot = label.clone();
+        // Decided on the labels before any of them, then applied.
+        let snapshot = &label;
+        let mut joined: Vec<(usize, i32)> = Vec::new();
         for c in 0..w * h {
             if snapshot[c] >= 0 || self.occupied[c] == 0 {
                 continue;
@@ -390,8 +397,11 @@ impl PlaneGrid {
                 .iter()
                 .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
             {
-                label[c] = l;
+                joined.push((c, l));
             }
+        }
+        for (c, l) in joined {
+            label[c] = l;
         }
         label
     }
