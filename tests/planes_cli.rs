@@ -191,3 +191,37 @@ fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("planes.json").is_file() && out.join("segmented.pcd").is_file());
 }
+
+#[test]
+fn the_sensor_is_given_as_x_y_z_and_anything_else_is_an_error() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let points: Vec<[f32; 3]> = (0..5000)
+        .map(|i| [(i % 100) as f32 * 0.05, (i / 100) as f32 * 0.05, 0.0])
+        .collect();
+    let cloud = tmp.path().join("floor.pcd");
+    write_pcd(
+        &cloud,
+        &PointCloud::from_points(points),
+        PcdEncoding::Binary,
+    )
+    .expect("write");
+    let out = tmp.path().join("out");
+    let o = hybridmap(&[
+        "planes",
+        path(&cloud),
+        "--sensor",
+        "2.5,-1,1.2",
+        "--out",
+        path(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for bad in ["1,2", "1,2,3,4", "1,x,3"] {
+        let o = hybridmap(&["planes", path(&cloud), "--sensor", bad, "--out", path(&out)]);
+        assert!(!o.status.success(), "--sensor {bad} was accepted");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            stderr.contains("--sensor"),
+            "the error does not name the option: {stderr}"
+        );
+    }
+}

@@ -30,7 +30,6 @@ pub struct Args {
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 3,
         value_name = "X,Y,Z",
         allow_negative_numbers = true
     )]
@@ -66,7 +65,11 @@ pub fn run(args: &Args) -> Result<()> {
     let cfg = config(args)?;
     let options = InputOptions {
         stops: args.stops.clone(),
-        sensor_m: args.sensor.as_ref().map(|v| [v[0], v[1], v[2]]),
+        sensor_m: match args.sensor.as_deref() {
+            None => None,
+            Some(&[x, y, z]) => Some([x, y, z]),
+            Some(v) => anyhow::bail!("--sensor takes three numbers, x,y,z, not {}", v.len()),
+        },
     };
     let (set, loaded) = load_scans(&args.inputs, &options)?;
     let load_s = started.elapsed().as_secs_f64();
