@@ -23,8 +23,8 @@ pub fn read_config<T: serde::Serialize + serde::de::DeserializeOwned + Default>(
     // Parsed alone first, for errors that point into the file.
     toml::from_str::<T>(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     // Then laid over the defaults of the whole configuration, so that a section given in
-    // part keeps the other defaults of its parent (`[slam.graph]` leaves `map`'s wall
-    // correction on).
+    // part keeps the other defaults of its parent (a `[slam.graph]` section leaves the rest
+    // of `map`'s `[slam]` as it was).
     let given: toml::Table =
         toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let mut merged = toml::Table::try_from(T::default())

@@ -152,11 +152,7 @@ impl BeamIndex {
         let a_first = first.rem_euclid(AZIMUTH_BINS as i64) as usize;
         for e in e_lo..=e_hi {
             for k in 0..a_count {
-                let b = e * AZIMUTH_BINS + (a_first + k) % AZIMUTH_BINS;
-                let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
-                for (i, p) in self.order[lo..hi].iter().zip(&self.points[lo..hi]) {
-                    f(*i, p);
-                }
+                self.visit_bin(e * AZIMUTH_BINS + (a_first + k) % AZIMUTH_BINS, &mut f);
             }
         }
         true
@@ -168,36 +164,34 @@ impl BeamIndex {
     /// spans more of a circle of azimuth, every bin is visited.
     pub fn for_each_heading(&self, towards: &Vector3, mut f: impl FnMut(u32, &[f32; 3])) {
         let slack = BIN_RADIUS_RAD.sin();
+        // The bins' centre directions, from one sine and cosine per row and per column.
+        let azimuths: Vec<(f64, f64)> = (0..AZIMUTH_BINS)
+            .map(|a| ((a as f64 + 0.5) * BIN_RAD - std::f64::consts::PI).sin_cos())
+            .collect();
         for e in 0..ELEVATION_BINS {
             let el = (e as f64 + 0.5) * BIN_RAD - std::f64::consts::FRAC_PI_2;
-            let wide = el.cos() < 0.1;
-            for a in 0..AZIMUTH_BINS {
+            let (sin_el, cos_el) = el.sin_cos();
+            let wide = cos_el < 0.1;
+            for (a, &(sin_az, cos_az)) in azimuths.iter().enumerate() {
                 let b = e * AZIMUTH_BINS + a;
-                let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
-                if lo == hi {
+                if self.start[b] == self.start[b + 1] {
                     continue;
                 }
-                if !wide {
-                    let d = bin_centre(e, a);
-                    if d.dot(towards) < -slack {
-                        continue;
-                    }
-                }
-                for (i, p) in self.order[lo..hi].iter().zip(&self.points[lo..hi]) {
-                    f(*i, p);
+                let centre = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
+                if wide || centre.dot(towards) >= -slack {
+                    self.visit_bin(b, &mut f);
                 }
             }
         }
     }
-}
 
-/// The direction of the centre of bin (`e`, `a`).
-fn bin_centre(e: usize, a: usize) -> Vector3 {
-    let el = (e as f64 + 0.5) * BIN_RAD - std::f64::consts::FRAC_PI_2;
-    let az = (a as f64 + 0.5) * BIN_RAD - std::f64::consts::PI;
-    let (sin_el, cos_el) = el.sin_cos();
-    let (sin_az, cos_az) = az.sin_cos();
-    Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el)
+    /// Calls `f` with the index and position of every point of bin `b`.
+    fn visit_bin(&self, b: usize, f: &mut impl FnMut(u32, &[f32; 3])) {
+        let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+        for (i, p) in self.order[lo..hi].iter().zip(&self.points[lo..hi]) {
+            f(*i, p);
+        }
+    }
 }
 
 /// No direction in a bin is farther from its centre than this, radians (half the diagonal,

@@ -317,33 +317,31 @@ impl PlaneGrid {
             i
         }
         let large = |c: usize| strict[c] >= 0 && sizes[strict[c] as usize] >= large_cells;
-        // (Most small planes have no large set: nothing to reach on from.)
-        let any_large = sizes.iter().any(|&s| s >= large_cells);
-        let reach_large = if any_large {
-            self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells)
-        } else {
-            Vec::new()
-        };
-        let mut seen = vec![false; if any_large { n_cells } else { 0 }];
-        for start in (0..n_cells).filter(|_| any_large) {
-            if seen[start] || reach_large[start] != 0 || !large(start) {
-                continue;
-            }
-            let mine = strict[start] as usize;
-            seen[start] = true;
-            queue.push_back(start);
-            while let Some(c) = queue.pop_front() {
-                if strict[c] >= 0 && self.occupied[c] > 0 {
-                    let (a, b) = (
-                        root(&mut parent, mine),
-                        root(&mut parent, strict[c] as usize),
-                    );
-                    parent[a.max(b)] = a.min(b);
+        // Most small planes have no large set, and nothing to reach on from.
+        if sizes.iter().any(|&s| s >= large_cells) {
+            let reach_large =
+                self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells);
+            let mut seen = vec![false; n_cells];
+            for start in 0..n_cells {
+                if seen[start] || reach_large[start] != 0 || !large(start) {
+                    continue;
                 }
-                for n in self.neighbours(c).into_iter().flatten() {
-                    if !seen[n] && reach_large[n] != u32::MAX {
-                        seen[n] = true;
-                        queue.push_back(n);
+                let mine = strict[start] as usize;
+                seen[start] = true;
+                queue.push_back(start);
+                while let Some(c) = queue.pop_front() {
+                    if strict[c] >= 0 && self.occupied[c] > 0 {
+                        let (a, b) = (
+                            root(&mut parent, mine),
+                            root(&mut parent, strict[c] as usize),
+                        );
+                        parent[a.max(b)] = a.min(b);
+                    }
+                    for n in self.neighbours(c).into_iter().flatten() {
+                        if !seen[n] && reach_large[n] != u32::MAX {
+                            seen[n] = true;
+                            queue.push_back(n);
+                        }
                     }
                 }
             }
@@ -368,10 +366,9 @@ impl PlaneGrid {
         // around them (a wall's foot goes to the floor in front of it, not to what was seen
         // through a door beyond).
         // Decided on the labels before any of them, then applied.
-        let snapshot = &label;
         let mut joined: Vec<(usize, i32)> = Vec::new();
         for c in 0..w * h {
-            if snapshot[c] >= 0 || self.occupied[c] == 0 {
+            if label[c] >= 0 || self.occupied[c] == 0 {
                 continue;
             }
             let (x, y) = ((c % w) as i64, (c / w) as i64);
@@ -383,7 +380,7 @@ impl PlaneGrid {
                         continue;
                     }
                     let n = ny as usize * w + nx as usize;
-                    let l = snapshot[n];
+                    let l = label[n];
                     if l < 0 || self.occupied[n] == 0 {
                         continue;
                     }

@@ -50,7 +50,7 @@ impl FreeSpace {
 
     /// The world coordinates of the centre of cell `index`.
     pub fn cell_center(&self, index: usize) -> Point2 {
-        let (col, row) = col_row(index, self.width);
+        let (col, row) = (index % self.width, index / self.width);
         self.grid_point_to_world(col as f64 + 0.5, row as f64 + 0.5)
     }
 
@@ -180,17 +180,6 @@ pub fn for_each_neighbour8(c: usize, r: usize, w: usize, h: usize, mut f: impl F
                 f(rr * w + cc);
             }
         }
-    }
-}
-
-/// Column and row of cell `index` in a row-major grid `width` wide, dividing in 32 bits
-/// where both fit (a 64-bit division costs several times more, and the per-cell loops make
-/// one for every cell).
-#[inline]
-pub fn col_row(index: usize, width: usize) -> (usize, usize) {
-    match (u32::try_from(index), u32::try_from(width)) {
-        (Ok(i), Ok(w)) if w > 0 => ((i % w) as usize, (i / w) as usize),
-        _ => (index % width, index / width),
     }
 }
 

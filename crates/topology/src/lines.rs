@@ -944,7 +944,6 @@ pub fn walls(lines: &[FittedSegment], min_wall_length_m: f64) -> Vec<FittedSegme
         .collect()
 }
 
-/// Whether the two segments cross at a point inside both.
 /// Whether a wall other than `ends` (the two it joins) crosses the gap `segment`, shrunk a
 /// little so that walls meeting its ends do not count.
 fn crossed_by_another(segment: &Segment2, walls: &[Segment2], ends: [usize; 2]) -> bool {
@@ -957,6 +956,7 @@ fn crossed_by_another(segment: &Segment2, walls: &[Segment2], ends: [usize; 2]) 
         .any(|(k, w)| !ends.contains(&k) && segments_cross(&inner, w))
 }
 
+/// Whether the two segments cross at a point inside both.
 fn segments_cross(p: &Segment2, q: &Segment2) -> bool {
     let side = |o: &Point2, a: &Point2, b: &Point2| (a - o).perp(&(b - o));
     side(&q.a, &q.b, &p.a) * side(&q.a, &q.b, &p.b) < 0.0

@@ -439,29 +439,26 @@ fn watershed(
     for k in 1..start.len() {
         start[k] += start[k - 1];
     }
-    let mut order = vec![0u32; start[max_level + 1]];
+    let mut order = vec![0usize; start[max_level + 1]];
     for i in (0..n).filter(|&i| free[i]) {
         let slot = &mut start[max_level - level[i] as usize];
-        order[*slot] = i as u32;
+        order[*slot] = i;
         *slot += 1;
     }
 
     // Each cell's level and basin side by side: the flooding visits cells all over the
-    // grid, and a neighbour's two values then share a cache line. Indices and the width in
-    // 32 bits: their division is the cheaper one.
+    // grid, and a neighbour's two values then share a cache line.
     let mut cell: Vec<[u32; 2]> = level.iter().map(|&l| [l, NONE]).collect();
-    let (w32, h32) = (w as u32, h as u32);
     let mut peaks: Vec<u32> = Vec::new();
     let mut first_meeting: HashMap<u64, Saddle, BuildHasherDefault<PairHasher>> =
         HashMap::default();
     for &i in &order {
-        let (c, r) = (i % w32, i / w32);
         // The neighbour basin reached by steepest ascent, and every other one touched.
         let mut best: Option<(u32, u32)> = None;
         let mut touched = [NONE; 4];
         let mut touched_count = 0;
-        let mut visit = |j: u32| {
-            let [lvl, b] = cell[j as usize];
+        for_each_neighbour4(i % w, i / w, w, h, |j| {
+            let [lvl, b] = cell[j];
             if b == NONE {
                 return;
             }
@@ -472,20 +469,7 @@ fn watershed(
                 touched[touched_count] = b;
                 touched_count += 1;
             }
-        };
-        if c > 0 {
-            visit(i - 1);
-        }
-        if c + 1 < w32 {
-            visit(i + 1);
-        }
-        if r > 0 {
-            visit(i - w32);
-        }
-        if r + 1 < h32 {
-            visit(i + w32);
-        }
-        let i = i as usize;
+        });
         match best {
             None => {
                 cell[i][1] = peaks.len() as u32;
@@ -538,7 +522,6 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         .collect();
     let mut barriers = Vec::new();
     let mut found = openings(&wall_segments, &config.openings);
-
     found.extend(corner_openings(
         &wall_segments,
         MAX_STUB_M,

@@ -1,7 +1,7 @@
 //! The paper's room model: a rectangle where the room is rectangular, its outline polygon
 //! otherwise.
 
-use crate::free_space::{FreeSpace, col_row};
+use crate::free_space::FreeSpace;
 use hybridmap_geometry::{Point2, Polygon2, Vector2, convex_hull};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -156,7 +156,7 @@ fn room_shape(
     }
     // Cells come in scan order: rows ascending, columns ascending within a row.
     // Each cell's column and row, once: the loops below would each divide again.
-    let xy: Vec<(usize, usize)> = cells.iter().map(|&i| col_row(i, w)).collect();
+    let xy: Vec<(usize, usize)> = cells.iter().map(|&i| (i % w, i / w)).collect();
     let (mut sc, mut sr) = (0.0, 0.0);
     let mut corners = Vec::new();
     let (mut c_lo, mut c_hi) = (usize::MAX, 0);
@@ -182,9 +182,9 @@ fn room_shape(
     // rooms, and would otherwise hold one thread while the other ran out of rooms.
     let (rectangles, outline) = rayon::join(
         || {
-            let rectangle = min_area_rectangle(&corners)?;
-            let tight = tightened(&rectangle, space, &xy, config.min_side_fill);
-            Some((rectangle, tight))
+            let least_area = min_area_rectangle(&corners)?;
+            let tight = tightened(&least_area, space, &xy, config.min_side_fill);
+            Some((least_area, tight))
         },
         || {
             let outline_cells = outer_outline(&xy, (c_lo, r_lo), (c_hi, r_hi));
@@ -197,13 +197,12 @@ fn room_shape(
             )
         },
     );
-    let (rectangle, tight) = rectangles?;
-    let rectangularity = if rectangle.area() > 0.0 {
-        (outline.area() / rectangle.area()).min(1.0)
+    let (least_area, rectangle) = rectangles?;
+    let rectangularity = if least_area.area() > 0.0 {
+        (outline.area() / least_area.area()).min(1.0)
     } else {
         0.0
     };
-    let rectangle = tight;
     Some(RoomShape {
         id,
         outline,
@@ -215,9 +214,9 @@ fn room_shape(
     })
 }
 
-/// `rectangle` (around the cells at columns and rows `cells`) with each side moved in to the outermost line of cells
-/// parallel to it that holds at least `min_fill` of the fullest line (see
-/// [`ShapeConfig::min_side_fill`]).
+/// `rectangle` (around the cells at columns and rows `cells`) with each side moved in to
+/// the outermost line of cells parallel to it that holds at least `min_fill` of the fullest
+/// line (see [`ShapeConfig::min_side_fill`]).
 fn tightened(
     rectangle: &RoomRectangle,
     space: &FreeSpace,
