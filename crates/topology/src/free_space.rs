@@ -78,10 +78,14 @@ impl FreeSpace {
     /// grown by `margin` cells on each side within the grid; `None` without free cells.
     pub fn free_bounds(&self, margin: usize) -> Option<(usize, usize, usize, usize)> {
         let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
-        for (i, _) in self.free.iter().enumerate().filter(|(_, f)| **f) {
-            let (c, r) = (i % self.width, i / self.width);
-            c0 = c0.min(c);
-            c1 = c1.max(c);
+        for (r, row) in self.free.chunks_exact(self.width.max(1)).enumerate() {
+            let (Some(first), Some(last)) =
+                (row.iter().position(|&f| f), row.iter().rposition(|&f| f))
+            else {
+                continue;
+            };
+            c0 = c0.min(first);
+            c1 = c1.max(last);
             r0 = r0.min(r);
             r1 = r1.max(r);
         }

@@ -23,6 +23,7 @@
 use crate::free_space::{FreeSpace, for_each_neighbour4};
 use crate::lines::{LineConfig, Opening, corner_openings, grid_segments, openings, walls};
 use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2, squared_distance_transform};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -144,8 +145,9 @@ pub fn segment_rooms(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegm
     let inner = segment_block(&block, config);
     let to_full = |i: usize| (i / cw + r0) * w + i % cw + c0;
     let mut labels = vec![0u32; w * h];
-    for (i, &l) in inner.labels.iter().enumerate() {
-        labels[to_full(i)] = l;
+    for (r, row) in inner.labels.chunks_exact(cw).enumerate() {
+        let start = (r + r0) * w + c0;
+        labels[start..start + cw].copy_from_slice(row);
     }
     let doors = inner
         .doors
@@ -211,9 +213,13 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
     join_passages(&space, &barriers, &basin_of, min_room_cells, &mut sets);
 
     // Regions too small for a room join the neighbour with the widest saddle.
-    let mut area = vec![0usize; peaks.len()];
+    let mut basin_area = vec![0usize; peaks.len()];
     for &b in basin_of.iter().filter(|&&b| b != NONE) {
-        area[sets.find(b) as usize] += 1;
+        basin_area[b as usize] += 1;
+    }
+    let mut area = vec![0usize; peaks.len()];
+    for (b, &cells) in basin_area.iter().enumerate() {
+        area[sets.find(b as u32) as usize] += cells;
     }
     for s in &saddles {
         let (ra, rb) = (sets.find(s.a), sets.find(s.b));
@@ -234,6 +240,8 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
     // The room id of each set's root (0: none yet); indexed, not hashed: it is looked up
     // for every free cell.
     let mut id_of_root: Vec<u32> = vec![0; sets.parent.len()];
+    // The same per basin, as found in scan order (NONE: not met yet).
+    let mut id_of_basin: Vec<u32> = vec![NONE; peaks.len()];
     let mut rooms: Vec<RoomRegion> = Vec::new();
     let mut labels = vec![0u32; n];
     for i in 0..n {
@@ -241,21 +249,24 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
         if b == NONE {
             continue;
         }
-        let root = sets.find(b);
-        if (area[root as usize] as f64) < min_free_cells {
-            continue;
+        if id_of_basin[b as usize] == NONE {
+            let root = sets.find(b);
+            id_of_basin[b as usize] = if (area[root as usize] as f64) < min_free_cells {
+                0
+            } else {
+                let slot = &mut id_of_root[root as usize];
+                if *slot == 0 {
+                    rooms.push(RoomRegion {
+                        id: rooms.len() as u32 + 1,
+                        cells: area[root as usize],
+                        peak_clearance_m: sets.peak_m[root as usize],
+                    });
+                    *slot = rooms.len() as u32;
+                }
+                *slot
+            };
         }
-        let slot = &mut id_of_root[root as usize];
-        if *slot == 0 {
-            rooms.push(RoomRegion {
-                id: rooms.len() as u32 + 1,
-                cells: area[root as usize],
-                peak_clearance_m: sets.peak_m[root as usize],
-            });
-            *slot = rooms.len() as u32;
-        }
-        let id = *slot;
-        labels[i] = id;
+        labels[i] = id_of_basin[b as usize];
     }
 
     let mut doors = find_doors(&space, &level, &saddles, &mut sets, &id_of_root, config);
@@ -316,22 +327,37 @@ fn join_passages(
     let regions = sets.parent.len();
     // The region of each basin, looked up once.
     let root: Vec<u32> = (0..regions as u32).map(|b| sets.find(b)).collect();
-    let (mut on_barrier, mut on_wall) = (vec![0usize; regions], vec![0usize; regions]);
-    let mut area = vec![0usize; regions];
-    for i in 0..w * h {
-        if basin_of[i] == NONE || is_barrier[i] {
-            continue;
-        }
-        let r = root[basin_of[i] as usize] as usize;
-        area[r] += 1;
-        for_each_neighbour4(i % w, i / w, w, h, |j| {
-            if is_barrier[j] {
-                on_barrier[r] += 1;
-            } else if !space.free[j] {
-                on_wall[r] += 1;
+    // Each region's area and how many of its cells' sides face a closed opening or a wall;
+    // bands of rows in parallel.
+    let counts = |rows: std::ops::Range<usize>| {
+        let mut c = RegionCounts::new(regions);
+        for row in rows {
+            for col in 0..w {
+                let i = row * w + col;
+                if basin_of[i] == NONE || is_barrier[i] {
+                    continue;
+                }
+                let r = root[basin_of[i] as usize] as usize;
+                c.area[r] += 1;
+                for_each_neighbour4(col, row, w, h, |j| {
+                    if is_barrier[j] {
+                        c.on_barrier[r] += 1;
+                    } else if !space.free[j] {
+                        c.on_wall[r] += 1;
+                    }
+                });
             }
-        });
-    }
+        }
+        c
+    };
+    let RegionCounts {
+        area,
+        on_barrier,
+        on_wall,
+    } = row_bands(h)
+        .into_par_iter()
+        .map(counts)
+        .reduce(|| RegionCounts::new(regions), RegionCounts::add);
     let passage = |r: u32| {
         on_barrier[r as usize] > on_wall[r as usize]
             || (on_barrier[r as usize] > 0 && (area[r as usize] as f64) < min_room_cells)
@@ -339,47 +365,63 @@ fn join_passages(
     if !(0..regions as u32).any(|r| root[r as usize] == r && passage(r)) {
         return;
     }
-    // Where the regions next to a passage meet it: through the free space, or across a
-    // closed opening (the regions within two cells of its cells).
+    // Where the regions next to a passage meet it: across a closed opening (the regions
+    // within two cells of its cells), or through the free space (side by side cells of two
+    // regions; each pair of cells once, from its left or lower cell).
     let mut touching: Vec<(u32, u32)> = Vec::new();
-    for i in 0..w * h {
-        if is_barrier[i] {
-            let (c, r) = ((i % w) as i64, (i / w) as i64);
-            let mut near: Vec<u32> = Vec::new();
-            for dy in -2..=2i64 {
-                for dx in -2..=2i64 {
-                    let (x, y) = (c + dx, r + dy);
-                    if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+    for &i in barriers.iter().flat_map(|b| &b.cells) {
+        let (c, r) = ((i % w) as i64, (i / w) as i64);
+        let mut near: Vec<u32> = Vec::new();
+        for dy in -2..=2i64 {
+            for dx in -2..=2i64 {
+                let (x, y) = (c + dx, r + dy);
+                if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+                    continue;
+                }
+                let b = basin_of[y as usize * w + x as usize];
+                if b != NONE && !near.contains(&root[b as usize]) {
+                    near.push(root[b as usize]);
+                }
+            }
+        }
+        for (k, &a) in near.iter().enumerate() {
+            for &b in &near[k + 1..] {
+                if passage(a) || passage(b) {
+                    touching.push((a.min(b), a.max(b)));
+                }
+            }
+        }
+    }
+    let meetings = |rows: std::ops::Range<usize>| {
+        let mut pairs = Vec::new();
+        for row in rows {
+            for col in 0..w {
+                let i = row * w + col;
+                let bi = basin_of[i];
+                if bi == NONE || is_barrier[i] {
+                    continue;
+                }
+                let right = (col + 1 < w).then_some(i + 1);
+                let up = (row + 1 < h).then_some(i + w);
+                for j in right.into_iter().chain(up) {
+                    let bj = basin_of[j];
+                    // One basin is one region: only a change of basin can meet another.
+                    if bj == bi || bj == NONE || is_barrier[j] {
                         continue;
                     }
-                    let b = basin_of[y as usize * w + x as usize];
-                    if b != NONE && !near.contains(&root[b as usize]) {
-                        near.push(root[b as usize]);
+                    let (ri, rj) = (root[bi as usize], root[bj as usize]);
+                    if ri != rj && (passage(ri) || passage(rj)) {
+                        pairs.push((ri.min(rj), ri.max(rj)));
                     }
                 }
             }
-            for (k, &a) in near.iter().enumerate() {
-                for &b in &near[k + 1..] {
-                    if passage(a) || passage(b) {
-                        touching.push((a.min(b), a.max(b)));
-                    }
-                }
-            }
-            continue;
         }
-        if basin_of[i] == NONE {
-            continue;
-        }
-        let r = root[basin_of[i] as usize];
-        for_each_neighbour4(i % w, i / w, w, h, |j| {
-            if basin_of[j] != NONE && !is_barrier[j] {
-                let o = root[basin_of[j] as usize];
-                if o != r && (passage(r) || passage(o)) {
-                    touching.push((r.min(o), r.max(o)));
-                }
-            }
-        });
-    }
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs
+    };
+    let through_free: Vec<Vec<(u32, u32)>> = row_bands(h).into_par_iter().map(meetings).collect();
+    touching.extend(through_free.into_iter().flatten());
     touching.sort_unstable();
     touching.dedup();
     // Touching passages are one passage.
@@ -416,6 +458,43 @@ fn join_passages(
     }
 }
 
+/// Per region: its free cells (closed openings aside) and the sides of them that face a
+/// closed opening or a wall.
+struct RegionCounts {
+    area: Vec<usize>,
+    on_barrier: Vec<usize>,
+    on_wall: Vec<usize>,
+}
+
+impl RegionCounts {
+    fn new(regions: usize) -> Self {
+        RegionCounts {
+            area: vec![0; regions],
+            on_barrier: vec![0; regions],
+            on_wall: vec![0; regions],
+        }
+    }
+
+    fn add(mut self, other: Self) -> Self {
+        for (a, b) in [
+            (&mut self.area, &other.area),
+            (&mut self.on_barrier, &other.on_barrier),
+            (&mut self.on_wall, &other.on_wall),
+        ] {
+            a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+        }
+        self
+    }
+}
+
+/// Rows `0..h` in bands of about 64 rows, for work spread over threads.
+fn row_bands(h: usize) -> Vec<std::ops::Range<usize>> {
+    const ROWS: usize = 64;
+    (0..h.div_ceil(ROWS))
+        .map(|k| k * ROWS..((k + 1) * ROWS).min(h))
+        .collect()
+}
+
 /// The watershed of the squared clearance `level` over 4-connected free cells, from the
 /// maxima down: the basin of every free cell, each basin's peak level, and the saddles
 /// between basins, highest first.
@@ -425,42 +504,60 @@ fn watershed(
     w: usize,
     h: usize,
 ) -> (Vec<u32>, Vec<u32>, Vec<Saddle>) {
-    let n = w * h;
+    // The flooding works on the grid framed by one blocked cell on each side, so that every
+    // free cell has its four neighbours at fixed offsets, with no test of the grid's edges.
+    let pw = w + 2;
+    let unframed = |p: usize| (p / pw - 1) * w + p % pw - 1;
     // Counting sort of the free cells by level, highest first; ties in scan order.
-    let max_level = (0..n)
-        .filter(|&i| free[i])
-        .map(|i| level[i])
-        .max()
-        .unwrap_or(0) as usize;
-    let mut start = vec![0usize; max_level + 2];
-    for i in (0..n).filter(|&i| free[i]) {
-        start[max_level - level[i] as usize + 1] += 1;
+    let mut count: Vec<u32> = Vec::new();
+    for (&f, &l) in free.iter().zip(level) {
+        if f {
+            let l = l as usize;
+            if l >= count.len() {
+                count.resize(l + 1, 0);
+            }
+            count[l] += 1;
+        }
     }
-    for k in 1..start.len() {
-        start[k] += start[k - 1];
+    // The first slot of each level, highest level first.
+    let mut start = vec![0u32; count.len()];
+    let mut next = 0u32;
+    for l in (0..count.len()).rev() {
+        start[l] = next;
+        next += count[l];
     }
-    let mut order = vec![0usize; start[max_level + 1]];
-    for i in (0..n).filter(|&i| free[i]) {
-        let slot = &mut start[max_level - level[i] as usize];
-        order[*slot] = i;
-        *slot += 1;
+    let mut order = vec![0u32; next as usize];
+    // Each cell's level and basin side by side: the flooding visits cells all over the
+    // grid, and a neighbour's two values then share a cache line. Blocked cells and the
+    // frame have no basin.
+    let mut cell: Vec<[u32; 2]> = vec![[0, NONE]; pw * (h + 2)];
+    for r in 0..h {
+        for c in 0..w {
+            let i = r * w + c;
+            let p = (r + 1) * pw + c + 1;
+            cell[p][0] = level[i];
+            if free[i] {
+                let slot = &mut start[level[i] as usize];
+                order[*slot as usize] = p as u32;
+                *slot += 1;
+            }
+        }
     }
 
-    // Each cell's level and basin side by side: the flooding visits cells all over the
-    // grid, and a neighbour's two values then share a cache line.
-    let mut cell: Vec<[u32; 2]> = level.iter().map(|&l| [l, NONE]).collect();
     let mut peaks: Vec<u32> = Vec::new();
     let mut first_meeting: HashMap<u64, Saddle, BuildHasherDefault<PairHasher>> =
         HashMap::default();
-    for &i in &order {
-        // The neighbour basin reached by steepest ascent, and every other one touched.
+    for &p in &order {
+        let p = p as usize;
+        // The neighbour basin reached by steepest ascent, and every other one touched; the
+        // neighbours in the order of `for_each_neighbour4`.
         let mut best: Option<(u32, u32)> = None;
         let mut touched = [NONE; 4];
         let mut touched_count = 0;
-        for_each_neighbour4(i % w, i / w, w, h, |j| {
-            let [lvl, b] = cell[j];
+        for q in [p - 1, p + 1, p - pw, p + pw] {
+            let [lvl, b] = cell[q];
             if b == NONE {
-                return;
+                continue;
             }
             if best.is_none_or(|(l, _)| lvl > l) {
                 best = Some((lvl, b));
@@ -469,14 +566,15 @@ fn watershed(
                 touched[touched_count] = b;
                 touched_count += 1;
             }
-        });
+        }
+        let lvl = cell[p][0];
         match best {
             None => {
-                cell[i][1] = peaks.len() as u32;
-                peaks.push(level[i]);
+                cell[p][1] = peaks.len() as u32;
+                peaks.push(lvl);
             }
             Some((_, b)) => {
-                cell[i][1] = b;
+                cell[p][1] = b;
                 for &other in &touched[..touched_count] {
                     if other != b {
                         let (lo, hi) = (b.min(other), b.max(other));
@@ -484,16 +582,28 @@ fn watershed(
                         first_meeting.entry(key).or_insert(Saddle {
                             a: lo,
                             b: hi,
-                            level: level[i],
-                            cell: i,
+                            level: lvl,
+                            cell: p,
                         });
                     }
                 }
             }
         }
     }
-    let basin_of: Vec<u32> = cell.iter().map(|&[_, b]| b).collect();
-    let mut saddles: Vec<Saddle> = first_meeting.into_values().collect();
+    let mut basin_of = vec![NONE; w * h];
+    for r in 0..h {
+        let framed_row = &cell[(r + 1) * pw + 1..(r + 1) * pw + 1 + w];
+        for (b, &[_, basin]) in basin_of[r * w..(r + 1) * w].iter_mut().zip(framed_row) {
+            *b = basin;
+        }
+    }
+    let mut saddles: Vec<Saddle> = first_meeting
+        .into_values()
+        .map(|s| Saddle {
+            cell: unframed(s.cell),
+            ..s
+        })
+        .collect();
     saddles.sort_by(|x, y| y.level.cmp(&x.level).then(x.cell.cmp(&y.cell)));
     (basin_of, peaks, saddles)
 }
