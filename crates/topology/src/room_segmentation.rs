@@ -21,7 +21,9 @@
 //!    between the two nearest blocked cells.
 
 use crate::free_space::{FreeSpace, for_each_neighbour4};
-use crate::lines::{LineConfig, Opening, corner_openings, grid_segments, openings, walls};
+use crate::lines::{
+    LineConfig, Opening, OpeningConfig, corner_openings, grid_segments, openings, walls,
+};
 use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2, squared_distance_transform};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -630,13 +632,16 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         .iter()
         .map(|l| l.segment)
         .collect();
+    // The gap between two fitted ends is read to within a cell at each end (a wall's last
+    // cell may go to the line across its end), so a door-wide gap may measure up to two
+    // cells wider, as at the saddles (`find_doors`).
+    let widths = OpeningConfig {
+        max_width_m: config.openings.max_width_m + 2.0 * res,
+        ..config.openings.clone()
+    };
     let mut barriers = Vec::new();
-    let mut found = openings(&wall_segments, &config.openings);
-    found.extend(corner_openings(
-        &wall_segments,
-        MAX_STUB_M,
-        &config.openings,
-    ));
+    let mut found = openings(&wall_segments, &widths);
+    found.extend(corner_openings(&wall_segments, MAX_STUB_M, &widths));
     for opening in one_per_doorway(found) {
         let (a, b) = (opening.segment.a, opening.segment.b);
         let length = (b - a).norm();
@@ -1005,5 +1010,34 @@ mod tests {
         // The corridor beyond the row and above it is the corridor.
         assert_eq!(room_at(12.0, 5.0), corridor);
         assert_eq!(room_at(5.0, 8.0), corridor);
+    }
+
+    #[test]
+    fn a_cubicle_front_as_wide_as_the_widest_door_is_closed() {
+        // Cubicles 2.8 m wide whose fronts, between a 0.8 m stub and the next partition, are
+        // 2 m wide: the widest door. On the grid the gap between the two fitted ends may
+        // measure a cell or two more.
+        let mut walls = vec![(0.0, 6.9, 11.4, 7.0)];
+        for k in 0..5 {
+            let x = 0.1 + 2.8 * k as f64;
+            walls.push((x, 3.9, x + 0.1, 7.0));
+            if k < 4 {
+                walls.push((x, 3.9, x + 0.8, 4.0));
+            }
+        }
+        let space = plan(15.0, 9.0, &walls);
+        let seg = segment_rooms(&space, &SegmentationConfig::default());
+        let room_at = |x: f64, y: f64| {
+            let i = space.world_to_cell(Point2::new(x, y)).expect("inside");
+            seg.labels[i]
+        };
+        let corridor = room_at(5.0, 1.5);
+        for k in 0..4 {
+            let cubicle = room_at(1.6 + 2.8 * k as f64, 5.5);
+            assert!(
+                cubicle != 0 && cubicle != corridor,
+                "cubicle {k} is {cubicle}, the corridor {corridor}"
+            );
+        }
     }
 }
