@@ -3,6 +3,7 @@
 
 use crate::assign::point;
 use hybridmap_geometry::{Plane, Point3};
+use rayon::prelude::*;
 
 /// Bucket edge, metres.
 const BUCKET_M: f64 = 0.5;
@@ -24,13 +25,19 @@ pub struct LoosePoints {
 impl LoosePoints {
     /// Buckets the points `indices` (finite ones) of `points`.
     pub fn new(points: &[[f32; 3]], indices: Vec<u32>) -> LoosePoints {
-        let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
-        let mut hi = Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for &i in &indices {
-            let p = point(&points[i as usize]);
-            lo = lo.inf(&p);
-            hi = hi.sup(&p);
-        }
+        let empty = || {
+            (
+                Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY),
+                Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
+            )
+        };
+        let (lo, hi) = indices
+            .par_iter()
+            .fold(empty, |(lo, hi), &i| {
+                let p = point(&points[i as usize]);
+                (lo.inf(&p), hi.sup(&p))
+            })
+            .reduce(empty, |(l0, h0), (l1, h1)| (l0.inf(&l1), h0.sup(&h1)));
         if !(lo.x.is_finite() && hi.x.is_finite()) {
             return LoosePoints {
                 origin: Point3::origin(),
@@ -55,7 +62,7 @@ impl LoosePoints {
         };
         let n = dims[0] * dims[1] * dims[2];
         let buckets: Vec<usize> = indices
-            .iter()
+            .par_iter()
             .map(|&i| bucket_of(&point(&points[i as usize])))
             .collect();
         let mut start = vec![0u32; n + 1];

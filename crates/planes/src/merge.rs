@@ -114,51 +114,50 @@ fn footprint_cells(projected: &[Point2]) -> Vec<(i64, i64)> {
         .collect()
 }
 
-/// Merges and splits `regions` into surfaces; returns each surface's points.
+/// The beams of every scan of `set` sorted by direction (for [`merge_coplanar`]).
+pub fn beam_indices(set: &ScanSet) -> Vec<BeamIndex> {
+    set.ranges()
+        .map(|(scan, range)| (scan.sensor_m, range))
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
+        .collect()
+}
+
+/// Merges and splits `regions` into surfaces; returns each surface's points. `beams` are
+/// [`beam_indices`] of `set`.
 pub fn merge_coplanar(
     set: &ScanSet,
     scan_boxes: &[Aabb],
+    beams: &[BeamIndex],
     regions: &[RegionInfo],
     cfg: &PlanesConfig,
 ) -> Vec<Vec<u32>> {
     let groups = coplanar_groups(regions, cfg);
-    // The beams sorted by direction, beside the points' regions and the loose points.
-    let (beams, (region_of, loose)) = rayon::join(
-        || -> Vec<BeamIndex> {
-            set.ranges()
-                .map(|(scan, range)| (scan.sensor_m, range))
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
-                .collect()
-        },
-        || {
-            let mut region_of = vec![u32::MAX; set.points.len()];
-            for (r, region) in regions.iter().enumerate() {
-                for &i in &region.members {
-                    region_of[i as usize] = r as u32;
-                }
-            }
-            // Bucketed only when they may be adopted.
-            let loose_indices = if cfg.adopt_loose_points {
-                (0..set.points.len() as u32)
-                    .filter(|&i| {
-                        region_of[i as usize] == u32::MAX
-                            && set.points[i as usize].iter().all(|v| v.is_finite())
-                    })
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            let loose = LoosePoints::new(&set.points, loose_indices);
-            (region_of, loose)
-        },
-    );
+    let mut region_of = vec![u32::MAX; set.points.len()];
+    for (r, region) in regions.iter().enumerate() {
+        for &i in &region.members {
+            region_of[i as usize] = r as u32;
+        }
+    }
+    // Bucketed only when they may be adopted.
+    let loose_indices = if cfg.adopt_loose_points {
+        (0..set.points.len() as u32)
+            .into_par_iter()
+            .filter(|&i| {
+                region_of[i as usize] == u32::MAX
+                    && set.points[i as usize].iter().all(|v| v.is_finite())
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let loose = LoosePoints::new(&set.points, loose_indices);
     let context = Context {
         loose: &loose,
         set,
         scan_boxes,
-        beams: &beams,
+        beams,
         regions,
         groups: &groups,
         region_of: &region_of,

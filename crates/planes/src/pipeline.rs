@@ -2,6 +2,7 @@
 //! for small planes and a merge of coplanar regions).
 
 use crate::assign::{NO_PLANE, OwnedCells, assign_points, members, reassign_to_nearer};
+use crate::beam_index::BeamIndex;
 use crate::cell_fit::fit_cells;
 use crate::cells::CellGrid;
 use crate::classify::{PlaneLabel, classify};
@@ -9,7 +10,7 @@ use crate::config::PlanesConfig;
 use crate::gravity::estimate_up;
 use crate::input::{Aabb, ScanSet};
 use crate::map::{DetectedPlane, PlaneGeometry, PlaneMap, Stats, Watch, describe, level_from};
-use crate::merge::{RegionInfo, merge_coplanar};
+use crate::merge::{RegionInfo, beam_indices, merge_coplanar};
 use crate::outline::{WallLine, outline};
 use crate::refine::refine_surfaces;
 use crate::region_growing::grow_regions;
@@ -44,7 +45,12 @@ pub fn pipeline(set: &ScanSet, cfg: &PlanesConfig) -> Result<PlaneMap, PlanesErr
     // 1-3. Points into a 3D grid of cells; the best plane of each cell with enough points by
     // RANSAC, refined by PCA; region growing over neighbouring cells, regions of few cells
     // dropped; points assigned. Then once more with finer cells on the points left over.
-    let labels = regions_in_cells(set, cfg, &mut stats)?;
+    // The beams sorted by direction, for step 4, beside the sequential parts of these.
+    let (labels, beams) = rayon::join(
+        || regions_in_cells(set, cfg, &mut stats),
+        || beam_indices(set),
+    );
+    let labels = labels?;
     watch.lap(
         &mut stats,
         "cells, RANSAC + PCA, region growing, assignment",
@@ -52,7 +58,7 @@ pub fn pipeline(set: &ScanSet, cfg: &PlanesConfig) -> Result<PlaneMap, PlanesErr
 
     // 4. Coplanar regions merged into one surface unless the scan proves them apart; points
     // too far off their surface for their beam's noise leave it.
-    let surfaces = surfaces(set, &labels, cfg, &mut stats, &mut watch);
+    let surfaces = surfaces(set, &labels, &beams, cfg, &mut stats, &mut watch);
 
     // 5. Every point to its plane, or to none; planes largest first.
     let (geometry, point_planes) = planes_of(set, &surfaces);
@@ -167,6 +173,7 @@ fn regions_in_cells(
 fn surfaces(
     set: &ScanSet,
     (labels, count): &(Vec<i32>, usize),
+    beams: &[BeamIndex],
     cfg: &PlanesConfig,
     stats: &mut Stats,
     watch: &mut Watch,
@@ -176,7 +183,7 @@ fn surfaces(
         .filter_map(|m| RegionInfo::new(&set.points, m))
         .collect();
     watch.lap(stats, "regions' fits and hulls");
-    let mut surfaces = merge_coplanar(set, &scan_boxes(set), &regions, cfg);
+    let mut surfaces = merge_coplanar(set, &scan_boxes(set), beams, &regions, cfg);
     stats.surfaces = surfaces.len();
     watch.lap(stats, "coplanar merge");
     refine_surfaces(set, &mut surfaces);
