@@ -9,7 +9,8 @@
 #
 # Open3D comes from pip in a virtual environment (PLANES_VENV, default
 # /tmp/hybridmap-open3d-venv); it needs libusb-1.0-0 from the system. Open3D's times exclude
-# loading the cloud; ours include everything. Peak memory is /usr/bin/time's %M.
+# loading the cloud; ours include everything. Peak memory is /usr/bin/time's %M, from a run
+# of its own.
 #
 # Usage: bench/planes.sh [RUNS]   (default 5 runs of our command; the median is shown)
 set -euo pipefail
@@ -39,21 +40,21 @@ echo "simulating the office twice ..."
 median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
 # time_planes NAME ARGS...: runs `hybridmap planes ARGS --out DIR` $runs times; sets
-# wall (median seconds) and peak (MB) and leaves the outputs in $work/NAME.
+# wall (median seconds) and peak (MB, from one more run under /usr/bin/time, whose own
+# start-up is kept out of the times) and leaves the outputs in $work/NAME.
 time_planes() {
   local name=$1
   shift
-  local walls=() peaks=()
+  local walls=()
   for _ in $(seq 1 "$runs"); do
     local t0=$EPOCHREALTIME
-    /usr/bin/time -f %M -o "$work/mem" "$bin" planes "$@" --out "$work/$name" >"$work/$name.log"
+    "$bin" planes "$@" --out "$work/$name" >"$work/$name.log"
     local t1=$EPOCHREALTIME
     walls+=("$(awk -v a="$t1" -v b="$t0" 'BEGIN {print a - b}')")
-    peaks+=("$(cat "$work/mem")")
   done
   wall=$(printf '%s\n' "${walls[@]}" | median)
-  peak=$(printf '%s\n' "${peaks[@]}" | sort -n | tail -1)
-  peak=$((peak / 1024))
+  /usr/bin/time -f %M -o "$work/mem" "$bin" planes "$@" --out "$work/$name" >"$work/$name.log"
+  peak=$(($(cat "$work/mem") / 1024))
 }
 
 # accuracy INDEX STOPS...: precision recall labels rectangle errors from --evaluate.
