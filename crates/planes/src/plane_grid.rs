@@ -245,6 +245,31 @@ impl PlaneGrid {
         bridge_cells: usize,
     ) -> Vec<u32> {
         let mut reach = vec![u32::MAX; self.width * self.height];
+        if !shadow_free {
+            // Every cell a path may enter free of cost is occupied, so a seed already: the
+            // costs are the breadth-first layers, grown one at a time.
+            let mut frontier: Vec<usize> = seeds.collect();
+            for &c in &frontier {
+                reach[c] = 0;
+            }
+            let mut next = Vec::new();
+            for cost in 1..=bridge_cells.min(u32::MAX as usize - 1) as u32 {
+                for &c in &frontier {
+                    for n in self.neighbours(c).into_iter().flatten() {
+                        if reach[n] == u32::MAX && self.passable(n, min_beams) {
+                            reach[n] = cost;
+                            next.push(n);
+                        }
+                    }
+                }
+                if next.is_empty() {
+                    break;
+                }
+                std::mem::swap(&mut frontier, &mut next);
+                next.clear();
+            }
+            return reach;
+        }
         let mut queue = VecDeque::new();
         for c in seeds {
             reach[c] = 0;
@@ -286,7 +311,8 @@ impl PlaneGrid {
         let reach = self.reach_from(seeds(), false, min_beams, bridge_cells);
         let mut strict = vec![-1i32; n_cells];
         let mut sizes: Vec<usize> = Vec::new();
-        let mut queue = VecDeque::new();
+        // The sets do not depend on the order cells are visited in: a stack will do.
+        let mut queue = Vec::new();
         for start in 0..n_cells {
             if strict[start] >= 0 || reach[start] != 0 || self.occupied[start] == 0 {
                 continue;
@@ -294,15 +320,15 @@ impl PlaneGrid {
             let id = sizes.len() as i32;
             sizes.push(0);
             strict[start] = id;
-            queue.push_back(start);
-            while let Some(c) = queue.pop_front() {
+            queue.push(start);
+            while let Some(c) = queue.pop() {
                 if self.occupied[c] > 0 {
                     sizes[id as usize] += 1;
                 }
                 for n in self.neighbours(c).into_iter().flatten() {
                     if strict[n] < 0 && reach[n] != u32::MAX {
                         strict[n] = id;
-                        queue.push_back(n);
+                        queue.push(n);
                     }
                 }
             }
@@ -328,8 +354,8 @@ impl PlaneGrid {
                 }
                 let mine = strict[start] as usize;
                 seen[start] = true;
-                queue.push_back(start);
-                while let Some(c) = queue.pop_front() {
+                queue.push(start);
+                while let Some(c) = queue.pop() {
                     if strict[c] >= 0 && self.occupied[c] > 0 {
                         let (a, b) = (
                             root(&mut parent, mine),
@@ -340,7 +366,7 @@ impl PlaneGrid {
                     for n in self.neighbours(c).into_iter().flatten() {
                         if !seen[n] && reach_large[n] != u32::MAX {
                             seen[n] = true;
-                            queue.push_back(n);
+                            queue.push(n);
                         }
                     }
                 }
