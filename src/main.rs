@@ -38,6 +38,9 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Start the worker threads now, while the arguments are parsed and the input read: the
+    // first parallel step then finds them running.
+    rayon::spawn(|| ());
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => cli::simulate::run(&args),
