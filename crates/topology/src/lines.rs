@@ -530,8 +530,10 @@ impl Hough {
     }
 
     fn bin(&self, p: &Point2, k: usize) -> usize {
+        // Never negative: the offset is at least the grid's diagonal. The signed conversion
+        // is the cheaper one.
         k * self.n_rho
-            + ((p.x * self.cos[k] + p.y * self.sin[k]).round() + self.rho_offset) as usize
+            + ((p.x * self.cos[k] + p.y * self.sin[k]).round() + self.rho_offset) as i64 as usize
     }
 
     /// Votes for every line through the cell; returns the strongest (votes, angle bin).
@@ -572,6 +574,7 @@ impl Hough {
         let normal = Vector2::new(-dir.y, dir.x);
         let limit = self.max_gap + dir.x.abs() + dir.y.abs() + 1.0;
         let (w, h) = (self.width as f64, self.height as f64);
+        let offsets: Vec<Vector2> = self.across.iter().map(|&a| normal * a).collect();
         for sign in [1.0, -1.0] {
             let mut last = s_seed;
             let mut s = if sign > 0.0 {
@@ -582,13 +585,14 @@ impl Hough {
             while (s - last) * sign <= limit {
                 let q = origin + dir * s;
                 let mut any = false;
-                for j in 0..self.across.len() {
-                    let c = q + normal * self.across[j];
+                for offset in &offsets {
+                    let c = q + offset;
                     let (cx, cy) = (c.x.round(), c.y.round());
                     if cx < 0.0 || cy < 0.0 || cx >= w || cy >= h {
                         continue;
                     }
-                    let cell = cy as usize * self.width + cx as usize;
+                    // In range: the signed conversion is the cheaper one.
+                    let cell = cy as i64 as usize * self.width + cx as i64 as usize;
                     if matches!(self.state[cell], NOT_BORDER | INTERIOR) {
                         continue;
                     }
