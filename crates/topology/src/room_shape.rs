@@ -126,11 +126,22 @@ pub struct RoomShape {
 /// The shape of every room of a label image (`labels`: a room id per cell of `space`, 0 =
 /// none), by id.
 pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> Vec<RoomShape> {
+    let w = space.width.max(1);
     let max_id = labels.iter().copied().max().unwrap_or(0) as usize;
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); max_id + 1];
-    for (i, &l) in labels.iter().enumerate() {
-        if l != 0 {
-            members[l as usize].push(i);
+    // Each room's cells as columns and rows, in scan order; counted first, so that every
+    // list is allocated once.
+    let mut count = vec![0usize; max_id + 1];
+    for &l in labels {
+        count[l as usize] += 1;
+    }
+    let mut members: Vec<Vec<(usize, usize)>> =
+        count.iter().map(|&n| Vec::with_capacity(n)).collect();
+    members[0] = Vec::new();
+    for (r, row) in labels.chunks(w).enumerate() {
+        for (c, &l) in row.iter().enumerate() {
+            if l != 0 {
+                members[l as usize].push((c, r));
+            }
         }
     }
     // Rooms in parallel, in order of their ids.
@@ -142,21 +153,18 @@ pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> V
         .collect()
 }
 
-/// The shape of the room `id` of cells `cells` (in scan order); `None` without cells.
+/// The shape of the room `id` of the cells at columns and rows `xy` (in scan order: rows
+/// ascending, columns ascending within a row); `None` without cells.
 fn room_shape(
     space: &FreeSpace,
     id: u32,
-    cells: &[usize],
+    xy: &[(usize, usize)],
     config: &ShapeConfig,
 ) -> Option<RoomShape> {
-    let w = space.width;
     let res = space.resolution_m;
-    if cells.is_empty() {
+    if xy.is_empty() {
         return None;
     }
-    // Cells come in scan order: rows ascending, columns ascending within a row.
-    // Each cell's column and row, once: the loops below would each divide again.
-    let xy: Vec<(usize, usize)> = cells.iter().map(|&i| (i % w, i / w)).collect();
     let (mut sc, mut sr) = (0.0, 0.0);
     let mut corners = Vec::new();
     let (mut c_lo, mut c_hi) = (usize::MAX, 0);
@@ -175,7 +183,7 @@ fn room_shape(
             row_start = k + 1;
         }
     }
-    let k = cells.len() as f64;
+    let k = xy.len() as f64;
     let centroid = space.grid_point_to_world(sc / k, sr / k);
     let (r_lo, r_hi) = (xy[0].1, xy[xy.len() - 1].1);
     // The rectangle and the outline side by side: a hallway's take most of the time of all
@@ -183,11 +191,11 @@ fn room_shape(
     let (rectangles, outline) = rayon::join(
         || {
             let least_area = min_area_rectangle(&corners)?;
-            let tight = tightened(&least_area, space, &xy, config.min_side_fill);
+            let tight = tightened(&least_area, space, xy, config.min_side_fill);
             Some((least_area, tight))
         },
         || {
-            let outline_cells = outer_outline(&xy, (c_lo, r_lo), (c_hi, r_hi));
+            let outline_cells = outer_outline(xy, (c_lo, r_lo), (c_hi, r_hi));
             let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
             Polygon2::new(
                 simplified
