@@ -7,49 +7,64 @@ use rayon::prelude::*;
 /// transform (exact, linear time). A grid with no blocked cell gives `1e20` everywhere.
 ///
 /// The first pass, along columns, is on a binary image, so it is two sweeps counting the
-/// cells since the last blocked one (row by row, cache-friendly); the second, along rows,
-/// is the lower envelope of parabolas, rows in parallel.
+/// cells since the last blocked one, in blocks of columns in parallel (each block row by
+/// row, cache-friendly); the second, along rows, is the lower envelope of parabolas, rows in
+/// parallel.
 pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64> {
     const FAR: u32 = u32::MAX / 4;
+    const BLOCK: usize = 64;
     let inf = 1e20;
-    let mut run = vec![FAR; w * h];
-    for r in 0..h {
-        for c in 0..w {
-            let i = r * w + c;
-            run[i] = if !free[i] {
-                0
-            } else if r > 0 {
-                (run[i - w] + 1).min(FAR)
-            } else {
-                FAR
-            };
-        }
+    if w == 0 || h == 0 {
+        return Vec::new();
     }
-    for r in (0..h.saturating_sub(1)).rev() {
-        for c in 0..w {
-            let i = r * w + c;
-            run[i] = run[i].min(run[i + w] + 1);
-        }
-    }
-    let mut g: Vec<f64> = run
-        .iter()
-        .map(|&d| {
-            if d >= FAR {
-                inf
-            } else {
-                f64::from(d) * f64::from(d)
+    // Per block of columns from `c0`: the vertical distances, row-major, `bw` per row.
+    let blocks: Vec<(usize, Vec<u32>)> = (0..w.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let c0 = b * BLOCK;
+            let bw = BLOCK.min(w - c0);
+            let mut run = vec![FAR; bw * h];
+            for r in 0..h {
+                for k in 0..bw {
+                    let j = r * bw + k;
+                    run[j] = if !free[r * w + c0 + k] {
+                        0
+                    } else if r > 0 {
+                        (run[j - bw] + 1).min(FAR)
+                    } else {
+                        FAR
+                    };
+                }
             }
+            for r in (0..h - 1).rev() {
+                for k in 0..bw {
+                    let j = r * bw + k;
+                    run[j] = run[j].min(run[j + bw] + 1);
+                }
+            }
+            (c0, run)
         })
         .collect();
-    if w > 0 {
-        g.par_chunks_mut(w).for_each_init(
-            || (vec![0.0; w], vec![0usize; w], vec![0.0; w + 1]),
-            |(line, v, z), row| {
-                line.copy_from_slice(row);
-                dt_1d(line, row, v, z);
-            },
-        );
-    }
+    let mut g = vec![0.0; w * h];
+    g.par_chunks_mut(w).enumerate().for_each_init(
+        || (vec![0.0; w], vec![0usize; w], vec![0.0; w + 1]),
+        |(line, v, z), (r, row)| {
+            for (c0, run) in &blocks {
+                let bw = run.len() / h;
+                for (out, &d) in line[*c0..c0 + bw]
+                    .iter_mut()
+                    .zip(&run[r * bw..(r + 1) * bw])
+                {
+                    *out = if d >= FAR {
+                        inf
+                    } else {
+                        f64::from(d) * f64::from(d)
+                    };
+                }
+            }
+            dt_1d(line, row, v, z);
+        },
+    );
     g
 }
 
@@ -117,7 +132,7 @@ mod tests {
             state
         };
         // Dense and sparse blocking: rows and columns without a blocked cell, ties between
-        // parabolas, and a grid with none at all.
+        // parabolas, a grid with none at all, grids of several blocks of columns.
         for (w, h, one_in) in [
             (1, 1, 10),
             (7, 3, 10),
@@ -126,6 +141,9 @@ mod tests {
             (40, 30, 300),
             (57, 11, 2),
             (9, 9, u64::MAX),
+            // Wider than a block of columns of the first pass.
+            (65, 5, 3),
+            (150, 12, 7),
         ] {
             let free: Vec<bool> = (0..w * h).map(|_| next() % one_in != 0).collect();
             let d = squared_distance_transform(&free, w, h);
