@@ -4,7 +4,7 @@
 use anyhow::Result;
 use base64::Engine;
 use hybridmap_formats::FormatError;
-use hybridmap_formats::label_image::write_label_png;
+use hybridmap_formats::label_image::label_png;
 use hybridmap_formats::map_server::{OccupancyMap, png_bytes, read_grayscale, read_map};
 use hybridmap_formats::write_atomically;
 use hybridmap_geometry::Point2;
@@ -56,6 +56,12 @@ pub fn free_space_of(map: &OccupancyMap) -> FreeSpace {
 
 /// Writes the room labels as a 16-bit PNG the size of the map, top row first.
 pub fn write_rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<(), FormatError> {
+    let png = rooms_png(path, segmentation)?;
+    write_atomically(path, |w| w.write_all(&png))
+}
+
+/// The bytes [`write_rooms_png`] writes to `path` (which errors name).
+pub fn rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<Vec<u8>, FormatError> {
     let (w, h) = (segmentation.width, segmentation.height);
     let mut top_first = vec![0u32; w * h];
     for row in 0..h {
@@ -63,7 +69,7 @@ pub fn write_rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<(
         top_first[image_row * w..(image_row + 1) * w]
             .copy_from_slice(&segmentation.labels[row * w..(row + 1) * w]);
     }
-    write_label_png(path, w, h, &top_first)
+    label_png(path, w, h, &top_first)
 }
 
 /// The map a `topology.json` was made on.

@@ -2,10 +2,12 @@
 
 use anyhow::{Context, Result};
 use hybridmap::topology_out::{
-    free_space_of, map_image, read_input_map, topology_json, topology_svg_over, write_rooms_png,
+    free_space_of, map_image, read_input_map, rooms_png, topology_json, topology_svg_over,
     write_text,
 };
-use hybridmap_topology::graph::{TopologyConfig, topological_map};
+use hybridmap_formats::write_atomically;
+use hybridmap_topology::graph::{TopologyConfig, graph_of};
+use hybridmap_topology::room_segmentation::segment_rooms;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -40,9 +42,17 @@ pub fn run(args: &Args) -> Result<()> {
             args.map.display()
         );
     }
-    // The map's image for the SVG beside the segmentation, which leaves a core idle often.
-    let ((topo, segmentation), image) =
-        rayon::join(|| topological_map(&space, &cfg), || map_image(&map));
+    // The map's image for the SVG beside the segmentation, and the label image beside the
+    // room shapes: both leave a core idle often.
+    let (segmentation, image) = rayon::join(
+        || segment_rooms(&space, &cfg.segmentation),
+        || map_image(&map),
+    );
+    let rooms_path = args.out.join("rooms.png");
+    let (topo, png) = rayon::join(
+        || graph_of(&space, &segmentation, &cfg.shape),
+        || rooms_png(&rooms_path, &segmentation),
+    );
     let seconds = started.elapsed().as_secs_f64();
 
     // Everything that can fail before the first file is written; each file is atomic.
@@ -54,8 +64,9 @@ pub fn run(args: &Args) -> Result<()> {
     let (json, svg) = (json? + "\n", svg?);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let png = png?;
     let (png, (json, svg)) = rayon::join(
-        || write_rooms_png(&args.out.join("rooms.png"), &segmentation),
+        || write_atomically(&rooms_path, |w| w.write_all(&png)),
         || {
             rayon::join(
                 || write_text(&args.out.join("topology.json"), &json),

@@ -15,6 +15,18 @@ pub fn write_label_png(
     height: usize,
     labels: &[u32],
 ) -> Result<(), FormatError> {
+    let png = label_png(path, width, height, labels)?;
+    write_bytes_atomically(path, &png)
+}
+
+/// The bytes [`write_label_png`] writes to `path` (which errors name), to encode apart from
+/// writing.
+pub fn label_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    labels: &[u32],
+) -> Result<Vec<u8>, FormatError> {
     if labels.len() != width * height || width == 0 || height == 0 {
         return Err(FormatError::invalid(
             path,
@@ -43,7 +55,7 @@ pub fn write_label_png(
         .map_err(|e| {
             FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}"))
         })?;
-    write_bytes_atomically(path, png.get_ref())
+    Ok(png.into_inner())
 }
 
 /// Reads a label image: `(width, height, labels)`, top row first. 16-bit grey images keep
