@@ -973,25 +973,33 @@ mod tests {
         FreeSpace::from_occupancy(w, h, res, Pose2::IDENTITY, &cells)
     }
 
-    #[test]
-    fn open_cubicles_are_rooms_and_the_aisle_stays_with_the_corridor() {
-        // A corridor 3 m wide below a row of four cubicles 2.5 m wide and 3 m deep, each open
-        // to it but for a 0.6 m stub at its left; between the last cubicle and the east wall
-        // the corridor goes on.
-        let mut walls = vec![(0.0, 6.9, 10.2, 7.0)];
+    /// A corridor 3 m wide below a row of four cubicles `pitch` wide and 3 m deep, each open
+    /// to it but for a stub `stub` long (with its partition) at its left; beyond the last
+    /// cubicle the corridor goes on to the east wall. The plan, and the room of a point.
+    fn cubicle_row(pitch: f64, stub: f64) -> (FreeSpace, RoomSegmentation) {
+        let mut walls = vec![(0.0, 6.9, 0.2 + 4.0 * pitch, 7.0)];
         for k in 0..5 {
-            let x = 0.1 + 2.5 * k as f64;
+            let x = 0.1 + pitch * k as f64;
             walls.push((x, 3.9, x + 0.1, 7.0));
             if k < 4 {
-                walls.push((x, 3.9, x + 0.7, 4.0));
+                walls.push((x, 3.9, x + stub, 4.0));
             }
         }
-        let space = plan(14.0, 9.0, &walls);
+        let space = plan(4.0 * pitch + 4.0, 9.0, &walls);
         let seg = segment_rooms(&space, &SegmentationConfig::default());
-        let room_at = |x: f64, y: f64| {
-            let i = space.world_to_cell(Point2::new(x, y)).expect("inside");
-            seg.labels[i]
-        };
+        (space, seg)
+    }
+
+    fn room_at(space: &FreeSpace, seg: &RoomSegmentation, x: f64, y: f64) -> u32 {
+        let i = space.world_to_cell(Point2::new(x, y)).expect("inside");
+        seg.labels[i]
+    }
+
+    #[test]
+    fn open_cubicles_are_rooms_and_the_aisle_stays_with_the_corridor() {
+        // Cubicles 2.5 m wide, a 0.6 m stub beside each entrance.
+        let (space, seg) = cubicle_row(2.5, 0.7);
+        let room_at = |x, y| room_at(&space, &seg, x, y);
         let corridor = room_at(5.0, 1.5);
         let cubicles: Vec<u32> = (0..4).map(|k| room_at(1.5 + 2.5 * k as f64, 5.5)).collect();
         assert!(
@@ -1017,23 +1025,10 @@ mod tests {
         // Cubicles 2.8 m wide whose fronts, between a 0.8 m stub and the next partition, are
         // 2 m wide: the widest door. On the grid the gap between the two fitted ends may
         // measure a cell or two more.
-        let mut walls = vec![(0.0, 6.9, 11.4, 7.0)];
-        for k in 0..5 {
-            let x = 0.1 + 2.8 * k as f64;
-            walls.push((x, 3.9, x + 0.1, 7.0));
-            if k < 4 {
-                walls.push((x, 3.9, x + 0.8, 4.0));
-            }
-        }
-        let space = plan(15.0, 9.0, &walls);
-        let seg = segment_rooms(&space, &SegmentationConfig::default());
-        let room_at = |x: f64, y: f64| {
-            let i = space.world_to_cell(Point2::new(x, y)).expect("inside");
-            seg.labels[i]
-        };
-        let corridor = room_at(5.0, 1.5);
+        let (space, seg) = cubicle_row(2.8, 0.8);
+        let corridor = room_at(&space, &seg, 5.0, 1.5);
         for k in 0..4 {
-            let cubicle = room_at(1.6 + 2.8 * k as f64, 5.5);
+            let cubicle = room_at(&space, &seg, 1.6 + 2.8 * k as f64, 5.5);
             assert!(
                 cubicle != 0 && cubicle != corridor,
                 "cubicle {k} is {cubicle}, the corridor {corridor}"
