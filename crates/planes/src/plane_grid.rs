@@ -312,7 +312,7 @@ impl PlaneGrid {
         let mut strict = vec![-1i32; n_cells];
         let mut sizes: Vec<usize> = Vec::new();
         // The sets do not depend on the order cells are visited in: a stack will do.
-        let mut queue = Vec::new();
+        let mut stack = Vec::new();
         for start in 0..n_cells {
             if strict[start] >= 0 || reach[start] != 0 || self.occupied[start] == 0 {
                 continue;
@@ -320,15 +320,15 @@ impl PlaneGrid {
             let id = sizes.len() as i32;
             sizes.push(0);
             strict[start] = id;
-            queue.push(start);
-            while let Some(c) = queue.pop() {
+            stack.push(start);
+            while let Some(c) = stack.pop() {
                 if self.occupied[c] > 0 {
                     sizes[id as usize] += 1;
                 }
                 for n in self.neighbours(c).into_iter().flatten() {
                     if strict[n] < 0 && reach[n] != u32::MAX {
                         strict[n] = id;
-                        queue.push(n);
+                        stack.push(n);
                     }
                 }
             }
@@ -354,8 +354,8 @@ impl PlaneGrid {
                 }
                 let mine = strict[start] as usize;
                 seen[start] = true;
-                queue.push(start);
-                while let Some(c) = queue.pop() {
+                stack.push(start);
+                while let Some(c) = stack.pop() {
                     if strict[c] >= 0 && self.occupied[c] > 0 {
                         let (a, b) = (
                             root(&mut parent, mine),
@@ -366,7 +366,7 @@ impl PlaneGrid {
                     for n in self.neighbours(c).into_iter().flatten() {
                         if !seen[n] && reach_large[n] != u32::MAX {
                             seen[n] = true;
-                            queue.push(n);
+                            stack.push(n);
                         }
                     }
                 }
