@@ -135,36 +135,69 @@ impl FreeSpace {
             return (out, 0);
         }
         let (w, h) = (self.width, self.height);
-        let mut seen = vec![false; w * h];
-        let mut stack = Vec::new();
-        let mut island = Vec::new();
-        let mut freed = 0;
-        for start in 0..w * h {
-            if self.free[start] || seen[start] {
-                continue;
-            }
-            seen[start] = true;
-            stack.push(start);
-            island.clear();
-            let mut touches_border = false;
-            while let Some(i) = stack.pop() {
-                island.push(i);
-                let (c, r) = (i % w, i / w);
-                if c == 0 || r == 0 || c + 1 == w || r + 1 == h {
-                    touches_border = true;
+        // The blocked cells as runs along rows, `(row, first column, last column)`, row by row;
+        // the groups are unions of runs that touch, in this row or the one before (diagonals
+        // count). A run is much cheaper to visit than its cells.
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        let mut row_start = Vec::with_capacity(h + 1);
+        for r in 0..h {
+            row_start.push(runs.len());
+            let row = &self.free[r * w..(r + 1) * w];
+            let mut c = 0;
+            while c < w {
+                if row[c] {
+                    c += 1;
+                    continue;
                 }
-                for_each_neighbour8(c, r, w, h, |j| {
-                    if !self.free[j] && !seen[j] {
-                        seen[j] = true;
-                        stack.push(j);
+                let c0 = c;
+                while c < w && !row[c] {
+                    c += 1;
+                }
+                runs.push((r, c0, c - 1));
+            }
+        }
+        row_start.push(runs.len());
+        let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+        fn root(parent: &mut [u32], mut i: u32) -> u32 {
+            while parent[i as usize] != i {
+                let up = parent[parent[i as usize] as usize];
+                parent[i as usize] = up;
+                i = up;
+            }
+            i
+        }
+        for r in 1..h {
+            // Both rows' runs in column order: a run can touch only the runs it overlaps.
+            let (mut i, mut j) = (row_start[r], row_start[r - 1]);
+            while i < row_start[r + 1] && j < row_start[r] {
+                let ((_, a0, a1), (_, b0, b1)) = (runs[i], runs[j]);
+                if a0 <= b1 + 1 && b0 <= a1 + 1 {
+                    let (ra, rb) = (root(&mut parent, i as u32), root(&mut parent, j as u32));
+                    if ra != rb {
+                        parent[ra.max(rb) as usize] = ra.min(rb);
                     }
-                });
-            }
-            if !touches_border && island.len() <= max_cells {
-                for &i in &island {
-                    out.free[i] = true;
                 }
-                freed += island.len();
+                if a1 < b1 {
+                    i += 1;
+                } else {
+                    j += 1;
+                }
+            }
+        }
+        // Each group's cells and whether it touches the border, at its root.
+        let mut size = vec![0usize; runs.len()];
+        let mut at_border = vec![false; runs.len()];
+        for (k, &(r, c0, c1)) in runs.iter().enumerate() {
+            let g = root(&mut parent, k as u32) as usize;
+            size[g] += c1 - c0 + 1;
+            at_border[g] |= r == 0 || r + 1 == h || c0 == 0 || c1 + 1 == w;
+        }
+        let mut freed = 0;
+        for (k, &(r, c0, c1)) in runs.iter().enumerate() {
+            let g = root(&mut parent, k as u32) as usize;
+            if !at_border[g] && size[g] <= max_cells {
+                out.free[r * w + c0..=r * w + c1].fill(true);
+                freed += c1 - c0 + 1;
             }
         }
         (out, freed)
@@ -243,6 +276,65 @@ mod tests {
         assert!(clean.free[4 * 10 + 4] && clean.free[5 * 10 + 5]);
         assert!(!clean.free[8 * 10 + 3]);
         assert!((0..10).all(|r| !clean.free[r * 10]));
+    }
+
+    #[test]
+    fn islands_are_the_eight_connected_groups_of_a_flood_fill() {
+        // Random grids against a plain flood fill over the 8 neighbours: U shapes whose arms
+        // join further down, diagonal contacts, groups touching the border.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut freed_in_all = 0;
+        for (w, h, one_in, max_cells) in
+            [(23, 17, 3, 5), (40, 9, 2, 30), (12, 31, 4, 2), (1, 7, 2, 9)]
+        {
+            let free: Vec<bool> = (0..w * h).map(|_| next() % one_in != 0).collect();
+            let s = FreeSpace {
+                width: w,
+                height: h,
+                resolution_m: 1.0,
+                origin: Pose2::IDENTITY,
+                free: free.clone(),
+            };
+            let (clean, freed) = s.without_clutter(max_cells as f64);
+            let mut expected = free.clone();
+            let mut seen = vec![false; w * h];
+            for start in 0..w * h {
+                if free[start] || seen[start] {
+                    continue;
+                }
+                seen[start] = true;
+                let (mut group, mut stack, mut border) = (Vec::new(), vec![start], false);
+                while let Some(i) = stack.pop() {
+                    group.push(i);
+                    let (c, r) = (i % w, i / w);
+                    border |= c == 0 || r == 0 || c + 1 == w || r + 1 == h;
+                    for_each_neighbour8(c, r, w, h, |j| {
+                        if !free[j] && !seen[j] {
+                            seen[j] = true;
+                            stack.push(j);
+                        }
+                    });
+                }
+                if !border && group.len() <= max_cells {
+                    group.iter().for_each(|&i| expected[i] = true);
+                }
+            }
+            assert_eq!(clean.free, expected, "{w} x {h}");
+            let became = expected
+                .iter()
+                .zip(&free)
+                .filter(|(e, f)| **e && !**f)
+                .count();
+            assert_eq!(freed, became, "{w} x {h}");
+            freed_in_all += freed;
+        }
+        assert!(freed_in_all > 0);
     }
 
     #[test]
