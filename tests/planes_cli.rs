@@ -149,14 +149,19 @@ fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     assert_eq!(again.len(), segmented.len());
 }
 
-#[test]
-fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+/// A flat floor of 5,000 points, 5 m x 2.5 m, written as binary PCD at `at`.
+fn floor_cloud(at: &Path) -> PathBuf {
     let points: Vec<[f32; 3]> = (0..5000)
         .map(|i| [(i % 100) as f32 * 0.05, (i / 100) as f32 * 0.05, 0.0])
         .collect();
-    let good = tmp.path().join("good.pcd");
-    write_pcd(&good, &PointCloud::from_points(points), PcdEncoding::Binary).expect("write");
+    write_pcd(at, &PointCloud::from_points(points), PcdEncoding::Binary).expect("write");
+    at.to_path_buf()
+}
+
+#[test]
+fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let good = floor_cloud(&tmp.path().join("good.pcd"));
     let bytes = std::fs::read(&good).expect("read");
 
     let truncated = tmp.path().join("truncated.pcd");
@@ -195,16 +200,7 @@ fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
 #[test]
 fn the_sensor_is_given_as_x_y_z_and_anything_else_is_an_error() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let points: Vec<[f32; 3]> = (0..5000)
-        .map(|i| [(i % 100) as f32 * 0.05, (i / 100) as f32 * 0.05, 0.0])
-        .collect();
-    let cloud = tmp.path().join("floor.pcd");
-    write_pcd(
-        &cloud,
-        &PointCloud::from_points(points),
-        PcdEncoding::Binary,
-    )
-    .expect("write");
+    let cloud = floor_cloud(&tmp.path().join("floor.pcd"));
     let out = tmp.path().join("out");
     let o = hybridmap(&[
         "planes",

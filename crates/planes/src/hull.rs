@@ -118,10 +118,7 @@ pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3
     );
     if !(w.is_finite() && h.is_finite()) || w * h > 4e6 {
         // A sprawling cloud: no isolation test.
-        return hull_of(
-            basis,
-            convex_hull_by_rows(projected.into_iter(), HULL_ROW_M),
-        );
+        return hull_of(basis, convex_hull_of_rows(&projected, HULL_ROW_M));
     }
     let (w, h) = (w as usize, h as usize);
     let cell = |q: &Point2| {

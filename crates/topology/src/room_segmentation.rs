@@ -632,11 +632,8 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
         .iter()
         .map(|l| l.segment)
         .collect();
-    // The gap between two fitted ends is read to within a cell at each end (a wall's last
-    // cell may go to the line across its end), so a door-wide gap may measure up to two
-    // cells wider, as at the saddles (`find_doors`).
     let widths = OpeningConfig {
-        max_width_m: config.openings.max_width_m + 2.0 * res,
+        max_width_m: config.openings.max_width_m + WIDTH_SLACK_CELLS * res,
         ..config.openings.clone()
     };
     let mut barriers = Vec::new();
@@ -677,6 +674,11 @@ fn opening_barriers(space: &FreeSpace, config: &LineConfig) -> Vec<Barrier> {
     }
     barriers
 }
+
+/// How much wider than the widest door a measured gap may be, cells: a passage's width, and
+/// the gap between two fitted wall ends, are read to within a cell at each end (a wall's
+/// last cell may go to the line across its end).
+const WIDTH_SLACK_CELLS: f64 = 2.0;
 
 /// Longest wall beside an entrance that a wall running across may close (the stub at a
 /// cubicle's front), metres.
@@ -808,7 +810,9 @@ fn find_doors(
         let Some((segment, width_m)) = passage_across(space, level, s.cell) else {
             continue;
         };
-        if width_m < config.door_min_width_m || width_m > config.door_max_width_m + 2.0 * res {
+        if width_m < config.door_min_width_m
+            || width_m > config.door_max_width_m + WIDTH_SLACK_CELLS * res
+        {
             continue;
         }
         let rooms = [ia.min(ib), ia.max(ib)];
