@@ -38,6 +38,27 @@ pub struct OccupancyMap {
     pub cells: Vec<i8>,
 }
 
+/// Cells in ROS order (row 0 at the bottom) from an image's pixels (top row first), each
+/// the occupancy `cell_of` gives its grey value; missing pixels are unknown (-1).
+fn rows_flipped(
+    width: usize,
+    height: usize,
+    pixels: &[u8],
+    cell_of: impl Fn(u8) -> i8,
+) -> Vec<i8> {
+    let mut cells = vec![-1i8; width * height];
+    if width == 0 {
+        return cells;
+    }
+    for (image_row, row_pixels) in pixels.chunks(width).take(height).enumerate() {
+        let row = height - 1 - image_row;
+        for (cell, &v) in cells[row * width..].iter_mut().zip(row_pixels) {
+            *cell = cell_of(v);
+        }
+    }
+    cells
+}
+
 impl OccupancyMap {
     /// The cell at column `col`, row `row` (row 0 at the bottom), if inside the map.
     pub fn get(&self, col: usize, row: usize) -> Option<i8> {
@@ -80,20 +101,11 @@ impl OccupancyMap {
         pixels: &[u8],
         resolution_m: f64,
     ) -> OccupancyMap {
-        let mut cells = vec![-1i8; width * height];
-        for row in 0..height {
-            let image_row = height - 1 - row;
-            for col in 0..width {
-                let Some(&v) = pixels.get(image_row * width + col) else {
-                    continue;
-                };
-                cells[row * width + col] = match v {
-                    0 => 100,
-                    250..=255 => 0,
-                    _ => -1,
-                };
-            }
-        }
+        let cells = rows_flipped(width, height, pixels, |v| match v {
+            0 => 100,
+            250..=255 => 0,
+            _ => -1,
+        });
         OccupancyMap {
             width,
             height,
@@ -114,16 +126,7 @@ impl OccupancyMap {
         pixels: &[u8],
         resolution_m: f64,
     ) -> OccupancyMap {
-        let mut cells = vec![-1i8; width * height];
-        for row in 0..height {
-            let image_row = height - 1 - row;
-            for col in 0..width {
-                let Some(&v) = pixels.get(image_row * width + col) else {
-                    continue;
-                };
-                cells[row * width + col] = if v >= 250 { 0 } else { 100 };
-            }
-        }
+        let cells = rows_flipped(width, height, pixels, |v| if v >= 250 { 0 } else { 100 });
         OccupancyMap {
             width,
             height,
@@ -346,19 +349,18 @@ pub fn read_grayscale(path: &Path) -> Result<(usize, usize, Vec<u8>), FormatErro
         )
     })?;
     let (width, height) = (img.width() as usize, img.height() as usize);
-    let pixels = if img.color().has_color() {
-        let rgb = match img {
-            DynamicImage::ImageRgb8(rgb) => rgb,
-            other => other.to_rgb8(),
-        };
-        rgb.pixels()
-            .map(|p| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8)
-            .collect()
-    } else {
-        match img {
-            DynamicImage::ImageLuma8(g) => g.into_raw(),
-            other => other.to_luma8().into_raw(),
+    // The common layouts are read from their bytes in one pass; others are converted first.
+    let grey_of_rgb = |p: &[u8]| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8;
+    let pixels = match img {
+        DynamicImage::ImageLuma8(g) => g.into_raw(),
+        DynamicImage::ImageRgb8(rgb) => rgb.as_raw().chunks_exact(3).map(grey_of_rgb).collect(),
+        DynamicImage::ImageRgba8(rgba) => {
+            rgba.as_raw().chunks_exact(4).map(grey_of_rgb).collect()
         }
+        other if other.color().has_color() => {
+            other.to_rgb8().as_raw().chunks_exact(3).map(grey_of_rgb).collect()
+        }
+        other => other.to_luma8().into_raw(),
     };
     Ok((width, height, pixels))
 }
