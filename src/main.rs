@@ -11,6 +11,22 @@ use std::process::ExitCode;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// `mi_option_purge_delay` in the `mi_option_e` of the mimalloc (v3) that `libmimalloc-sys`
+/// builds; the crate's own list of constants predates it.
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Keeps freed memory in the process for its whole life. By default mimalloc returns it
+/// to the kernel 10 ms after it was freed, and each stage then takes fresh, zeroed pages
+/// from the kernel for the buffers the stage before just freed: a third of the time of
+/// `hybridmap planes` on one cloud was the kernel's. The commands are short-lived and
+/// their peak memory is the same either way.
+#[allow(unsafe_code)]
+fn keep_freed_memory() {
+    // SAFETY: sets one of mimalloc's integer options; no pointer is passed, and the option
+    // only decides when unused pages are given back.
+    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) };
+}
+
 /// Reliable 2D maps of indoor buildings from planar and 3D laser features.
 #[derive(Parser)]
 #[command(name = "hybridmap", version, about, long_about = None)]
@@ -38,6 +54,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     // Start the worker threads now, while the arguments are parsed and the input read: the
     // first parallel step then finds them running.
     rayon::spawn(|| ());
