@@ -7,12 +7,14 @@ use std::process::ExitCode;
 
 /// The pipeline allocates and frees many large buffers per stage; mimalloc keeps them in
 /// the process instead of returning every one to the kernel, which glibc does for blocks
-/// above its mmap threshold (each then costs page faults when touched again).
+/// above its mmap threshold (each then costs page faults when touched again). Its v2 line
+/// (see `Cargo.toml`) reuses freed blocks more tightly than v3: one cloud's `planes` peaks
+/// at 51 MB instead of 80, and every new page is one the kernel has to zero.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// `mi_option_purge_delay` in the `mi_option_e` of the mimalloc (v3) that `libmimalloc-sys`
-/// builds; the crate's own list of constants predates it.
+/// `mi_option_purge_delay` in the `mi_option_e` of mimalloc (the same in v2 and v3); the
+/// constants of `libmimalloc-sys` do not name it.
 const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 
 /// Keeps freed memory in the process for its whole life. By default mimalloc returns it
