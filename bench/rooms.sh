@@ -65,9 +65,10 @@ n = len(rows)
 m, f, t = sum(r[3] for r in rows), sum(r[4] for r in rows), sum(r[5] for r in rows)
 p, rc = m / f if f else 1.0, m / t if t else 1.0
 f1 = 2 * p * rc / (p + rc) if p + rc else 0.0
-print("%-10s %-18s %7.1f %7.1f %7.3f %6s %9.1f   (mean over %d maps; door F1 pooled; worst wall time %.1f ms)" % (
-    sys.argv[2], "MEAN", 100 * sum(r[0] for r in rows) / n, 100 * sum(r[1] for r in rows) / n, f1,
-    "%d/%d" % (m, t), sorted(r[6] for r in rows)[n // 2], n, max(r[6] for r in rows)))
+walls = sorted(r[6] for r in rows)
+print("%-10s %-18s %7.1f %7.1f %7.3f %6s %9.1f   (recall, precision: mean of %d maps; door F1 pooled; wall time: median map %.1f ms, worst %.1f ms)" % (
+    sys.argv[2], "ALL", 100 * sum(r[0] for r in rows) / n, 100 * sum(r[1] for r in rows) / n, f1,
+    "%d/%d" % (m, t), walls[n // 2], n, walls[n // 2], walls[-1]))
 EOF
 done
 echo
