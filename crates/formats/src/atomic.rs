@@ -73,7 +73,7 @@ pub fn write_atomically(
         path: temp_path,
         armed: true,
     };
-    let mut writer = BufWriter::with_capacity(1 << 20, file);
+    let mut writer = BufWriter::with_capacity(WRITE_BUFFER_BYTES, file);
     f(&mut writer).map_err(io_err)?;
     let file = writer
         .into_inner()
@@ -84,6 +84,10 @@ pub fn write_atomically(
     guard.armed = false;
     Ok(())
 }
+
+/// The buffer of [`write_atomically`]'s writer. Binary encoders hand it blocks of at least
+/// this size, which it passes straight to the file.
+pub(crate) const WRITE_BUFFER_BYTES: usize = 256 * 1024;
 
 /// Writes a complete in-memory buffer atomically (see [`write_atomically`]).
 pub(crate) fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {

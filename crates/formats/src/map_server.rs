@@ -40,12 +40,7 @@ pub struct OccupancyMap {
 
 /// Cells in ROS order (row 0 at the bottom) from an image's pixels (top row first), each
 /// the occupancy `cell_of` gives its grey value; missing pixels are unknown (-1).
-fn rows_flipped(
-    width: usize,
-    height: usize,
-    pixels: &[u8],
-    cell_of: impl Fn(u8) -> i8,
-) -> Vec<i8> {
+fn rows_flipped(width: usize, height: usize, pixels: &[u8], cell_of: impl Fn(u8) -> i8) -> Vec<i8> {
     let mut cells = vec![-1i8; width * height];
     if width == 0 {
         return cells;
@@ -350,16 +345,18 @@ pub fn read_grayscale(path: &Path) -> Result<(usize, usize, Vec<u8>), FormatErro
     })?;
     let (width, height) = (img.width() as usize, img.height() as usize);
     // The common layouts are read from their bytes in one pass; others are converted first.
-    let grey_of_rgb = |p: &[u8]| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8;
+    let grey_of_rgb =
+        |p: &[u8]| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8;
     let pixels = match img {
         DynamicImage::ImageLuma8(g) => g.into_raw(),
         DynamicImage::ImageRgb8(rgb) => rgb.as_raw().chunks_exact(3).map(grey_of_rgb).collect(),
-        DynamicImage::ImageRgba8(rgba) => {
-            rgba.as_raw().chunks_exact(4).map(grey_of_rgb).collect()
-        }
-        other if other.color().has_color() => {
-            other.to_rgb8().as_raw().chunks_exact(3).map(grey_of_rgb).collect()
-        }
+        DynamicImage::ImageRgba8(rgba) => rgba.as_raw().chunks_exact(4).map(grey_of_rgb).collect(),
+        other if other.color().has_color() => other
+            .to_rgb8()
+            .as_raw()
+            .chunks_exact(3)
+            .map(grey_of_rgb)
+            .collect(),
         other => other.to_luma8().into_raw(),
     };
     Ok((width, height, pixels))

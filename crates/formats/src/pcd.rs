@@ -23,7 +23,7 @@
 //! (`COUNT 1`); a `U32` channel named `rgb` is written as `F 4` with the same bits, as PCL
 //! expects. `WIDTH`/`HEIGHT` come from the cloud and `VIEWPOINT` from its viewpoint.
 
-use crate::atomic::{invalid_input, write_atomically};
+use crate::atomic::{WRITE_BUFFER_BYTES, invalid_input, write_atomically};
 use crate::scalar::{Scalar, decode_column, encode_column};
 use crate::{Channel, FormatError, Location, PointCloud, ScalarKind, lzf};
 use hybridmap_geometry::Isometry3;
@@ -822,21 +822,31 @@ fn write_body(
             }
         }
         PcdEncoding::Binary => {
-            let total = n
-                .checked_mul(point_size)
-                .ok_or_else(|| invalid_input("cloud too large"))?;
-            let mut buf = vec![0u8; total];
-            let mut offset = 0;
-            for c in columns {
-                fill_column(
-                    buf.get_mut(offset..).unwrap_or(&mut []),
-                    point_size,
-                    &cloud.points,
-                    c,
-                );
-                offset += c.scalar.size();
+            // Block by block, through one buffer: the whole cloud's bytes would be fresh
+            // memory for the kernel to zero.
+            let block = (WRITE_BUFFER_BYTES / point_size.max(1)).max(1);
+            let mut buf = vec![0u8; block.min(n) * point_size];
+            for start in (0..n).step_by(block) {
+                let end = (start + block).min(n);
+                let bytes = &mut buf[..(end - start) * point_size];
+                let mut offset = 0;
+                for c in columns {
+                    let source = match c.source {
+                        Source::Coord(k) => Source::Coord(k),
+                        Source::Channel(values) => {
+                            Source::Channel(values.get(start..end).unwrap_or(&[]))
+                        }
+                    };
+                    fill_column(
+                        bytes.get_mut(offset..).unwrap_or(&mut []),
+                        point_size,
+                        &cloud.points[start..end],
+                        &Column { source, ..*c },
+                    );
+                    offset += c.scalar.size();
+                }
+                w.write_all(bytes)?;
             }
-            w.write_all(&buf)?;
         }
         PcdEncoding::BinaryCompressed => {
             let total = n
@@ -1282,6 +1292,27 @@ mod tests {
         let vp = (a.viewpoint.translation.vector - b.viewpoint.translation.vector).norm() < 1e-9
             && a.viewpoint.rotation.angle_to(&b.viewpoint.rotation) < 1e-9;
         pts && chans && vp && a.width == b.width && a.height == b.height
+    }
+
+    #[test]
+    fn binary_clouds_of_several_write_blocks_round_trip() -> Result<(), Box<dyn std::error::Error>>
+    {
+        // Three blocks of the writer and a part of a fourth.
+        let n = 3 * WRITE_BUFFER_BYTES / 16 + 123;
+        let points = (0..n)
+            .map(|i| [i as f32, -0.5 * i as f32, (i % 7) as f32])
+            .collect();
+        let mut cloud = PointCloud::from_points(points);
+        cloud.set_channel(
+            "plane",
+            ScalarKind::I32,
+            (0..n).map(|i| (i % 61) as f64 - 1.0).collect(),
+        );
+        let dir = tempfile::tempdir()?;
+        let path = dir.path().join("blocks.pcd");
+        write_pcd(&path, &cloud, PcdEncoding::Binary)?;
+        assert!(same(&cloud, &read_pcd(&path)?));
+        Ok(())
     }
 
     proptest! {

@@ -19,7 +19,7 @@
 //! property of its kind (a coloured cloud is simply one with `U8` channels `red`, `green`,
 //! `blue`).
 
-use crate::atomic::{invalid_input, write_atomically};
+use crate::atomic::{WRITE_BUFFER_BYTES, write_atomically};
 use crate::scalar::{Scalar, decode_column, encode_column};
 use crate::{Channel, FormatError, Location, PointCloud};
 use hybridmap_geometry::Isometry3;
@@ -627,27 +627,32 @@ fn write_body(w: &mut dyn Write, cloud: &PointCloud, encoding: PlyEncoding) -> i
         PlyEncoding::BinaryLittleEndian | PlyEncoding::BinaryBigEndian => {
             let big = encoding == PlyEncoding::BinaryBigEndian;
             let stride = 12 + scalars.iter().map(|s| s.size()).sum::<usize>();
-            let total = n
-                .checked_mul(stride)
-                .ok_or_else(|| invalid_input("cloud too large"))?;
-            let mut buf = vec![0u8; total];
-            for c in 0..3 {
-                let out = buf.get_mut(c * 4..).unwrap_or(&mut []);
-                encode_column(
-                    out,
-                    stride,
-                    cloud.points.iter().map(|p| f64::from(p[c])),
-                    Scalar::F32,
-                    big,
-                );
+            // Block by block, through one buffer: the whole cloud's bytes would be fresh
+            // memory for the kernel to zero.
+            let block = (WRITE_BUFFER_BYTES / stride).max(1);
+            let mut buf = vec![0u8; block.min(n) * stride];
+            for start in (0..n).step_by(block) {
+                let end = (start + block).min(n);
+                let bytes = &mut buf[..(end - start) * stride];
+                for c in 0..3 {
+                    let out = bytes.get_mut(c * 4..).unwrap_or(&mut []);
+                    encode_column(
+                        out,
+                        stride,
+                        cloud.points[start..end].iter().map(|p| f64::from(p[c])),
+                        Scalar::F32,
+                        big,
+                    );
+                }
+                let mut offset = 12;
+                for (ch, s) in cloud.channels.iter().zip(&scalars) {
+                    let out = bytes.get_mut(offset..).unwrap_or(&mut []);
+                    let values = ch.values.get(start..end).unwrap_or(&[]);
+                    encode_column(out, stride, values.iter().copied(), *s, big);
+                    offset += s.size();
+                }
+                w.write_all(bytes)?;
             }
-            let mut offset = 12;
-            for (ch, s) in cloud.channels.iter().zip(&scalars) {
-                let out = buf.get_mut(offset..).unwrap_or(&mut []);
-                encode_column(out, stride, ch.values.iter().copied(), *s, big);
-                offset += s.size();
-            }
-            w.write_all(&buf)?;
         }
     }
     Ok(())
@@ -926,6 +931,31 @@ mod tests {
             })
             && (a.viewpoint.translation.vector - b.viewpoint.translation.vector).norm() < 1e-12
             && a.viewpoint.rotation.angle_to(&b.viewpoint.rotation) < 1e-9
+    }
+
+    #[test]
+    fn binary_clouds_of_several_write_blocks_round_trip() -> Result<(), Box<dyn std::error::Error>>
+    {
+        // Three blocks of the writer and a part of a fourth, in both byte orders.
+        let n = 3 * WRITE_BUFFER_BYTES / 15 + 45;
+        let points = (0..n)
+            .map(|i| [i as f32, -0.5 * i as f32, (i % 7) as f32])
+            .collect();
+        let mut cloud = PointCloud::from_points(points);
+        for (k, name) in ["red", "green", "blue"].iter().enumerate() {
+            let values = (0..n).map(|i| ((i * (k + 3)) % 256) as f64).collect();
+            cloud.set_channel(name, ScalarKind::U8, values);
+        }
+        let dir = tempfile::tempdir()?;
+        let path = dir.path().join("blocks.ply");
+        for enc in [
+            PlyEncoding::BinaryLittleEndian,
+            PlyEncoding::BinaryBigEndian,
+        ] {
+            write_ply(&path, &cloud, enc)?;
+            assert!(same(&cloud, &read_ply(&path)?), "{enc:?}");
+        }
+        Ok(())
     }
 
     proptest! {
