@@ -9,8 +9,10 @@
 #
 # Open3D comes from pip in a virtual environment (PLANES_VENV, default
 # /tmp/hybridmap-open3d-venv); it needs libusb-1.0-0 from the system. Open3D's times exclude
-# loading the cloud; ours include everything. Peak memory is /usr/bin/time's %M, from a run
-# of its own.
+# loading the cloud; ours include everything. Our runs for the ratios are made three at a
+# time before each of Open3D's runs, so that both are timed over the same minutes of a
+# shared machine whose speed changes. Peak memory is /usr/bin/time's %M, from a run of its
+# own.
 #
 # Usage: bench/planes.sh [RUNS]   (default 5 runs of our command; the median is shown)
 set -euo pipefail
@@ -45,6 +47,7 @@ median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a
 time_planes() {
   local name=$1
   shift
+  last_run=("$bin" planes "$@" --out "$work/$name")
   local walls=()
   for _ in $(seq 1 "$runs"); do
     local t0=$EPOCHREALTIME
@@ -83,7 +86,10 @@ compare() {
     local o3runs=3
     [ "$points" -gt 2000000 ] && o3runs=1
     local j
-    j=$($open3d "$cloud" --runs "$o3runs" $skip)
+    # Our command again, a few runs before each of Open3D's: the ratio is taken over the
+    # same minutes.
+    j=$($open3d "$cloud" --runs "$o3runs" $skip --ours "${last_run[@]}")
+    wall=$(python3 -c "import json,sys; print(json.loads(sys.argv[1])['ours_s'])" "$j")
     loop=$(python3 -c "import json,sys; print(f\"{json.loads(sys.argv[1])['segment_plane_s']:.3f}\")" "$j")
     xl=$(awk -v a="$loop" -v b="$wall" 'BEGIN {printf "%.1f", a / b}')
     if [ -z "$skip" ]; then
@@ -149,6 +155,7 @@ echo "office, every stop on its own, pooled (Hoover et al., 80% overlap, planes 
 echo "  seed 1: $pool1"
 echo "  seed 2: $pool2"
 echo
-echo "ours: median wall time of the whole command (load, extract, classify, write) over $runs runs;"
+echo "ours: median wall time of the whole command (load, extract, classify, write): with Open3D, of"
+echo "the runs made three at a time before each of Open3D's runs; otherwise of $runs runs;"
 echo "s/Mpoint: ours per million points (flat = linear cost); x_*: Open3D's time / ours (Open3D"
 echo "without loading; 16 stops: one Open3D run, no planar patches)."
