@@ -208,16 +208,12 @@ pub fn write_outputs(out: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), Pl
 }
 
 fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
-    // The two clouds in parallel with the rest: their writing and syncing overlap.
-    let (clouds, small) = rayon::join(
+    // The coloured cloud, whose making takes longest, from the start beside the other
+    // three: the writing and syncing of the two clouds overlap.
+    let (coloured, rest) = rayon::join(
+        || write_coloured(dir, set, map),
         || -> Result<(), PlanesOutError> {
-            let (a, b) = rayon::join(
-                || write_segmented(dir, set, map),
-                || write_coloured(dir, set, map),
-            );
-            a.and(b)
-        },
-        || -> Result<(), PlanesOutError> {
+            write_segmented(dir, set, map)?;
             let json = PlanesJson::of(map);
             write_atomically(&dir.join("planes.json"), |w| {
                 serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::other)?;
@@ -228,7 +224,7 @@ fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutE
             Ok(())
         },
     );
-    clouds.and(small)
+    coloured.and(rest)
 }
 
 /// `segmented.pcd`: every input point with its plane.
