@@ -71,19 +71,14 @@ pub fn load_scans(
             load_index(input, options, &mut set, &mut loaded)?;
         } else {
             let cloud = read_cloud(input)?;
-            let posed = cloud.viewpoint != Isometry3::identity();
-            all_posed &= posed;
-            add_cloud(
-                &mut set,
-                &cloud,
-                &cloud.viewpoint,
-                options.sensor_m.unwrap_or([0.0; 3]),
-            );
+            let (pose, points) = (cloud.viewpoint, cloud.len());
+            all_posed &= pose != Isometry3::identity();
+            add_cloud(&mut set, cloud, &pose, options.sensor_m.unwrap_or([0.0; 3]));
             loaded.push(LoadedScan {
                 file: input.clone(),
                 stop: None,
-                pose: cloud.viewpoint,
-                points: cloud.len(),
+                pose,
+                points,
             });
         }
     }
@@ -149,26 +144,29 @@ fn load_index(
         let entry = &index.stops[s];
         let file = dir.join(&entry.file);
         let cloud = read_cloud(&file)?;
+        let points = cloud.len();
         // The robot frame has its origin on the floor: z up from the floor.
         let pose = entry.pose.to_isometry3(0.0);
-        add_cloud(set, &cloud, &pose, mount);
+        add_cloud(set, cloud, &pose, mount);
         loaded.push(LoadedScan {
             file,
             stop: Some(s),
             pose,
-            points: cloud.len(),
+            points,
         });
     }
     Ok(())
 }
 
-fn add_cloud(set: &mut ScanSet, cloud: &PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
+/// Adds a cloud's points to `set`, moved by `pose`. The cloud is taken: the first scan's
+/// points (a single cloud's, often millions) then go in without a copy.
+fn add_cloud(set: &mut ScanSet, cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
     let sensor = pose * Point3::new(sensor_m[0], sensor_m[1], sensor_m[2]);
     if *pose == Isometry3::identity() {
-        set.push(&cloud.points, sensor);
+        set.push_owned(cloud.points, sensor);
         return;
     }
-    set.push(&transformed(&cloud.points, pose), sensor);
+    set.push_owned(transformed(&cloud.points, pose), sensor);
 }
 
 /// The points moved by `pose` (`target_from_cloud`).

@@ -48,6 +48,19 @@ impl ScanSet {
         });
     }
 
+    /// Appends a scan, taking its points: the first scan's are moved in, not copied.
+    pub fn push_owned(&mut self, points: Vec<[f32; 3]>, sensor_m: Point3) {
+        if self.points.is_empty() {
+            self.points = points;
+        } else {
+            self.points.extend_from_slice(&points);
+        }
+        self.scans.push(ScanInfo {
+            sensor_m,
+            points_end: self.points.len(),
+        });
+    }
+
     /// Each scan with the range of its points.
     pub fn ranges(&self) -> impl Iterator<Item = (&ScanInfo, std::ops::Range<usize>)> + '_ {
         let mut start = 0;
