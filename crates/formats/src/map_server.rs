@@ -332,6 +332,12 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
 /// Grey images keep their value (16-bit ones are scaled to 8 bits); colour images give the
 /// rounded average of red, green and blue, as `map_server` does. Alpha is ignored.
 pub fn read_grayscale(path: &Path) -> Result<(usize, usize, Vec<u8>), FormatError> {
+    let is_png = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if is_png && let Some(grey) = png_grey_rows(path)? {
+        return Ok(grey);
+    }
     let reader = ImageReader::open(path)
         .map_err(|e| FormatError::io(path, e))?
         .with_guessed_format()
@@ -345,8 +351,6 @@ pub fn read_grayscale(path: &Path) -> Result<(usize, usize, Vec<u8>), FormatErro
     })?;
     let (width, height) = (img.width() as usize, img.height() as usize);
     // The common layouts are read from their bytes in one pass; others are converted first.
-    let grey_of_rgb =
-        |p: &[u8]| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8;
     let pixels = match img {
         DynamicImage::ImageLuma8(g) => g.into_raw(),
         DynamicImage::ImageRgb8(rgb) => rgb.as_raw().chunks_exact(3).map(grey_of_rgb).collect(),
@@ -360,6 +364,57 @@ pub fn read_grayscale(path: &Path) -> Result<(usize, usize, Vec<u8>), FormatErro
         other => other.to_luma8().into_raw(),
     };
     Ok((width, height, pixels))
+}
+
+/// The grey value of an RGB(A) pixel: the rounded average of red, green and blue.
+fn grey_of_rgb(p: &[u8]) -> u8 {
+    ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8
+}
+
+/// An 8-bit grey, RGB or RGBA PNG (the usual floor plan) read row by row straight into the
+/// grey values of [`read_grayscale`], without the decoded image in memory: a large plan's
+/// RGBA pixels are megabytes of fresh memory. `None` for the other kinds (16-bit, palette,
+/// grey with alpha, interlaced), which the `image` crate reads.
+fn png_grey_rows(path: &Path) -> Result<Option<(usize, usize, Vec<u8>)>, FormatError> {
+    let file = std::fs::File::open(path).map_err(|e| FormatError::io(path, e))?;
+    let invalid = |e: png::DecodingError| {
+        FormatError::invalid(
+            path,
+            Location::None,
+            format!("cannot decode the image: {e}"),
+        )
+    };
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(invalid)?;
+    let info = reader.info();
+    let (width, height) = (info.width as usize, info.height as usize);
+    let channels = match info.color_type {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        _ => return Ok(None),
+    };
+    if info.bit_depth != png::BitDepth::Eight || info.interlaced {
+        return Ok(None);
+    }
+    let mut row = vec![0u8; width * channels];
+    let mut pixels = Vec::with_capacity(width * height);
+    for r in 0..height {
+        if reader.read_row(&mut row).map_err(invalid)?.is_none() {
+            return Err(FormatError::invalid(
+                path,
+                Location::None,
+                format!("cannot decode the image: it ends after {r} of its {height} rows"),
+            ));
+        }
+        if channels == 1 {
+            pixels.extend_from_slice(&row);
+        } else {
+            pixels.extend(row.chunks_exact(channels).map(grey_of_rgb));
+        }
+    }
+    Ok(Some((width, height, pixels)))
 }
 
 fn yaml_scalar(name: &str) -> String {
@@ -600,6 +655,49 @@ mod tests {
         assert_eq!(bin.cells, vec![100, 0, 100, 0]);
         let short = OccupancyMap::from_floor_plan_binarized(2, 2, &[180], 0.05);
         assert_eq!(short.cells, vec![-1, -1, 100, -1]);
+    }
+
+    #[test]
+    fn every_kind_of_png_reads_as_its_grey() -> Result<(), Box<dyn std::error::Error>> {
+        let dir = tmp()?;
+        let (w, h) = (5u32, 3u32);
+        let rgba: Vec<u8> = (0..w * h * 4).map(|i| (i * 37 % 256) as u8).collect();
+        let grey: Vec<u8> = rgba.chunks_exact(4).map(grey_of_rgb).collect();
+        let red: Vec<u8> = rgba.iter().step_by(4).copied().collect();
+        let rgba_image =
+            DynamicImage::ImageRgba8(image::RgbaImage::from_raw(w, h, rgba.clone()).ok_or("rgba")?);
+        let grey16 = DynamicImage::ImageLuma16(
+            image::ImageBuffer::from_raw(w, h, red.iter().map(|&v| u16::from(v) * 250).collect())
+                .ok_or("grey16")?,
+        );
+        let grey_alpha = DynamicImage::ImageLumaA8(
+            image::ImageBuffer::from_raw(w, h, red.iter().flat_map(|&v| [v, 7]).collect())
+                .ok_or("grey alpha")?,
+        );
+        // Row by row (8-bit grey, RGB, RGBA) and through `image` (the others) alike.
+        let cases = [
+            ("rgba", rgba_image.clone(), grey.clone()),
+            ("rgb", DynamicImage::ImageRgb8(rgba_image.to_rgb8()), grey),
+            (
+                "grey",
+                DynamicImage::ImageLuma8(rgba_image.to_luma8()),
+                rgba_image.to_luma8().into_raw(),
+            ),
+            ("grey16", grey16.clone(), grey16.to_luma8().into_raw()),
+            ("grey_alpha", grey_alpha, red),
+        ];
+        for (name, img, expected) in cases {
+            let path = dir.path().join(format!("{name}.png"));
+            img.save(&path)?;
+            assert_eq!(read_grayscale(&path)?, (5, 3, expected), "{name}");
+        }
+        // Cut short: the error names the file.
+        let bytes = std::fs::read(dir.path().join("rgba.png"))?;
+        let cut = dir.path().join("cut.png");
+        write(&cut, &bytes[..bytes.len() / 2])?;
+        let err = read_grayscale(&cut).err().ok_or("a cut PNG reads")?;
+        assert!(err.to_string().contains("cut.png"), "{err}");
+        Ok(())
     }
 
     #[test]
