@@ -13,7 +13,9 @@
 
 use hybridmap_formats::pcd::{PcdEncoding, write_pcd};
 use hybridmap_formats::ply::{PlyEncoding, write_ply};
-use hybridmap_formats::{FormatError, PointCloud, ScalarKind, write_atomically};
+use hybridmap_formats::{
+    FormatError, PointCloud, ScalarKind, write_atomically, write_bytes_atomically,
+};
 use hybridmap_planes::{PlaneLabel, PlaneMap, ScanSet};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -220,7 +222,7 @@ fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutE
                 w.write_all(b"\n")
             })?;
             let svg = outline_svg(set, map);
-            write_atomically(&dir.join("outline.svg"), |w| w.write_all(svg.as_bytes()))?;
+            write_bytes_atomically(&dir.join("outline.svg"), svg.as_bytes())?;
             Ok(())
         },
     );

@@ -6,13 +6,12 @@ use base64::Engine;
 use hybridmap_formats::FormatError;
 use hybridmap_formats::label_image::label_png;
 use hybridmap_formats::map_server::{OccupancyMap, png_bytes, read_grayscale, read_map};
-use hybridmap_formats::write_atomically;
+use hybridmap_formats::write_bytes_atomically;
 use hybridmap_geometry::Point2;
 use hybridmap_topology::free_space::FreeSpace;
 use hybridmap_topology::graph::TopologicalMap;
 use hybridmap_topology::room_segmentation::RoomSegmentation;
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::Path;
 
 /// Reads the map to segment: a map_server YAML (with its image), or an image (PNG, PGM)
@@ -56,8 +55,7 @@ pub fn free_space_of(map: &OccupancyMap) -> FreeSpace {
 
 /// Writes the room labels as a 16-bit PNG the size of the map, top row first.
 pub fn write_rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<(), FormatError> {
-    let png = rooms_png(path, segmentation)?;
-    write_atomically(path, |w| w.write_all(&png))
+    write_bytes_atomically(path, &rooms_png(path, segmentation)?)
 }
 
 /// The bytes [`write_rooms_png`] writes to `path` (which errors name).
@@ -347,5 +345,5 @@ pub fn topology_svg_over(map: &OccupancyMap, b64: &str, topo: &TopologicalMap) -
 
 /// Writes a text file atomically.
 pub fn write_text(path: &Path, text: &str) -> Result<(), FormatError> {
-    write_atomically(path, |w: &mut dyn Write| w.write_all(text.as_bytes()))
+    write_bytes_atomically(path, text.as_bytes())
 }

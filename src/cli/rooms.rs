@@ -5,7 +5,7 @@ use hybridmap::topology_out::{
     free_space_of, map_image, read_input_map, rooms_png, topology_json, topology_svg_over,
     write_text,
 };
-use hybridmap_formats::write_atomically;
+use hybridmap_formats::write_bytes_atomically;
 use hybridmap_topology::graph::{TopologyConfig, graph_of};
 use hybridmap_topology::room_segmentation::segment_rooms;
 use std::path::PathBuf;
@@ -66,7 +66,7 @@ pub fn run(args: &Args) -> Result<()> {
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let png = png?;
     let (png, (json, svg)) = rayon::join(
-        || write_atomically(&rooms_path, |w| w.write_all(&png)),
+        || write_bytes_atomically(&rooms_path, &png),
         || {
             rayon::join(
                 || write_text(&args.out.join("topology.json"), &json),

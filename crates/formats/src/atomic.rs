@@ -90,7 +90,7 @@ pub fn write_atomically(
 pub(crate) const WRITE_BUFFER_BYTES: usize = 256 * 1024;
 
 /// Writes a complete in-memory buffer atomically (see [`write_atomically`]).
-pub(crate) fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
+pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> Result<(), FormatError> {
     write_atomically(path, |w| w.write_all(bytes))
 }
 

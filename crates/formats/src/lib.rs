@@ -20,6 +20,6 @@ mod test_strategies;
 pub mod tum;
 pub mod xyz;
 
-pub use atomic::write_atomically;
+pub use atomic::{write_atomically, write_bytes_atomically};
 pub use cloud::{Channel, PointCloud, ScalarKind, read_cloud};
 pub use error::{FormatError, Location};

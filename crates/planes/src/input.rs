@@ -52,13 +52,10 @@ impl ScanSet {
     pub fn push_owned(&mut self, points: Vec<[f32; 3]>, sensor_m: Point3) {
         if self.points.is_empty() {
             self.points = points;
+            self.push(&[], sensor_m);
         } else {
-            self.points.extend_from_slice(&points);
+            self.push(&points, sensor_m);
         }
-        self.scans.push(ScanInfo {
-            sensor_m,
-            points_end: self.points.len(),
-        });
     }
 
     /// Each scan with the range of its points.
