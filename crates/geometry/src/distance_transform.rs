@@ -11,11 +11,36 @@ use rayon::prelude::*;
 /// row, cache-friendly); the second, along rows, is the lower envelope of parabolas, rows in
 /// parallel.
 pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64> {
+    let mut g = vec![0.0; w * h];
+    transform_into(free, w, h, &mut g, |d2| d2);
+    g
+}
+
+/// [`squared_distance_transform`] as whole numbers of squared cells, each at most `cap`
+/// (which a grid with no blocked cell gives everywhere): half the memory of the `f64`
+/// values, written straight from the row pass.
+pub fn squared_distance_transform_capped(free: &[bool], w: usize, h: usize, cap: u32) -> Vec<u32> {
+    let mut g = vec![0; w * h];
+    let cap_f = f64::from(cap);
+    // The squared distances are whole numbers below 2^53: exact in f64, so exact here.
+    transform_into(free, w, h, &mut g, |d2| d2.min(cap_f) as u32);
+    g
+}
+
+/// The transform of [`squared_distance_transform`] into `out` (`w * h` values), each squared
+/// distance passed through `convert`.
+fn transform_into<T: Copy + Send>(
+    free: &[bool],
+    w: usize,
+    h: usize,
+    out: &mut [T],
+    convert: impl Fn(f64) -> T + Sync,
+) {
     const FAR: u32 = u32::MAX / 4;
     const BLOCK: usize = 64;
     let inf = 1e20;
     if w == 0 || h == 0 {
-        return Vec::new();
+        return;
     }
     // Per block of columns from `c0`: the vertical distances, row-major, `bw` per row.
     let blocks: Vec<(usize, Vec<u32>)> = (0..w.div_ceil(BLOCK))
@@ -45,8 +70,7 @@ pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64>
             (c0, run)
         })
         .collect();
-    let mut g = vec![0.0; w * h];
-    g.par_chunks_mut(w).enumerate().for_each_init(
+    out.par_chunks_mut(w).enumerate().for_each_init(
         || (vec![0.0; w], vec![0usize; w], vec![0.0; w + 1]),
         |(line, v, z), (r, row)| {
             for (c0, run) in &blocks {
@@ -62,15 +86,15 @@ pub fn squared_distance_transform(free: &[bool], w: usize, h: usize) -> Vec<f64>
                     };
                 }
             }
-            dt_1d(line, row, v, z);
+            dt_1d(line, row, &convert, v, z);
         },
     );
-    g
 }
 
 /// One dimension of the squared distance transform: lower envelope of parabolas. `v` and
-/// `z` are scratch buffers of `f.len()` and `f.len() + 1` entries.
-fn dt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+/// `z` are scratch buffers of `f.len()` and `f.len() + 1` entries; each squared distance is
+/// written through `convert`.
+fn dt_1d<T>(f: &[f64], d: &mut [T], convert: &impl Fn(f64) -> T, v: &mut [usize], z: &mut [f64]) {
     let n = f.len();
     if n == 0 {
         return;
@@ -100,7 +124,7 @@ fn dt_1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
             k += 1;
         }
         let p = v[k];
-        *dq = (q as f64 - p as f64).powi(2) + f[p];
+        *dq = convert((q as f64 - p as f64).powi(2) + f[p]);
     }
 }
 
@@ -147,6 +171,13 @@ mod tests {
         ] {
             let free: Vec<bool> = (0..w * h).map(|_| next() % one_in != 0).collect();
             let d = squared_distance_transform(&free, w, h);
+            // The whole-number transform is the same, capped.
+            let cap = 50;
+            let capped = squared_distance_transform_capped(&free, w, h, cap);
+            assert_eq!(capped.len(), d.len());
+            for (&c, &di) in capped.iter().zip(&d) {
+                assert_eq!(c, di.min(f64::from(cap)) as u32);
+            }
             for (i, &di) in d.iter().enumerate() {
                 let (c, r) = ((i % w) as f64, (i / w) as f64);
                 let brute = (0..w * h)

@@ -46,8 +46,15 @@ impl Pose2 {
 
     /// Maps a point of the child frame into the parent frame.
     pub fn transform_point(&self, p: Point2) -> Point2 {
+        self.point_transform()(p)
+    }
+
+    /// [`Pose2::transform_point`] as a function, with the rotation's sine and cosine taken
+    /// once: for mapping many points (each mapped exactly as `transform_point` maps it).
+    pub fn point_transform(&self) -> impl Fn(Point2) -> Point2 + use<> {
         let (s, c) = self.theta.sin_cos();
-        Point2::new(c * p.x - s * p.y + self.x, s * p.x + c * p.y + self.y)
+        let (x, y) = (self.x, self.y);
+        move |p| Point2::new(c * p.x - s * p.y + x, s * p.x + c * p.y + y)
     }
 
     /// The translation as a point.

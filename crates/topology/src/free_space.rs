@@ -57,10 +57,14 @@ impl FreeSpace {
     /// The world coordinates of a point given in cell units (`col`, `row` as floats, the
     /// lower-left corner of the grid at `(0, 0)`).
     pub fn grid_point_to_world(&self, col: f64, row: f64) -> Point2 {
-        self.origin.transform_point(Point2::new(
-            col * self.resolution_m,
-            row * self.resolution_m,
-        ))
+        self.grid_to_world()(col, row)
+    }
+
+    /// [`FreeSpace::grid_point_to_world`] as a function, for mapping many points.
+    pub fn grid_to_world(&self) -> impl Fn(f64, f64) -> Point2 + use<> {
+        let world_from_grid = self.origin.point_transform();
+        let res = self.resolution_m;
+        move |col, row| world_from_grid(Point2::new(col * res, row * res))
     }
 
     /// The cell containing a world point, if inside the grid.

@@ -24,7 +24,7 @@ use crate::free_space::{FreeSpace, for_each_neighbour4};
 use crate::lines::{
     LineConfig, Opening, OpeningConfig, corner_openings, grid_segments, openings, walls,
 };
-use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2, squared_distance_transform};
+use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2, squared_distance_transform_capped};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -185,11 +185,8 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
             space.free[i] = false;
         }
     }
-    let cap = (w * w + h * h) as f64;
-    let level: Vec<u32> = squared_distance_transform(&space.free, w, h)
-        .into_iter()
-        .map(|d2| d2.min(cap) as u32)
-        .collect();
+    let cap = u32::try_from(w * w + h * h).unwrap_or(u32::MAX);
+    let level = squared_distance_transform_capped(&space.free, w, h, cap);
 
     let (basin_of, peaks, saddles) = watershed(&space.free, &level, w, h);
 

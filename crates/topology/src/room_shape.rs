@@ -123,24 +123,46 @@ pub struct RoomShape {
     pub centroid: Point2,
 }
 
+/// A row's maximal run of one room's cells: columns `c0..=c1` of row `row`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Run {
+    row: u32,
+    c0: u32,
+    c1: u32,
+}
+
+impl Run {
+    fn columns(&self) -> std::ops::RangeInclusive<usize> {
+        self.c0 as usize..=self.c1 as usize
+    }
+
+    fn len(&self) -> usize {
+        (self.c1 - self.c0 + 1) as usize
+    }
+}
+
 /// The shape of every room of a label image (`labels`: a room id per cell of `space`, 0 =
 /// none), by id.
 pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> Vec<RoomShape> {
     let w = space.width.max(1);
     let max_id = labels.iter().copied().max().unwrap_or(0) as usize;
-    // Each room's cells as columns and rows, in scan order; counted first, so that every
-    // list is allocated once.
-    let mut count = vec![0usize; max_id + 1];
-    for &l in labels {
-        count[l as usize] += 1;
-    }
-    let mut members: Vec<Vec<(usize, usize)>> =
-        count.iter().map(|&n| Vec::with_capacity(n)).collect();
-    members[0] = Vec::new();
+    // Each room's cells as runs along rows, in scan order: a run is much cheaper to gather
+    // and to visit than its cells.
+    let mut members: Vec<Vec<Run>> = vec![Vec::new(); max_id + 1];
     for (r, row) in labels.chunks(w).enumerate() {
-        for (c, &l) in row.iter().enumerate() {
+        let mut c = 0;
+        while c < row.len() {
+            let l = row[c];
+            let c0 = c;
+            while c < row.len() && row[c] == l {
+                c += 1;
+            }
             if l != 0 {
-                members[l as usize].push((c, r));
+                members[l as usize].push(Run {
+                    row: r as u32,
+                    c0: c0 as u32,
+                    c1: (c - 1) as u32,
+                });
             }
         }
     }
@@ -149,60 +171,56 @@ pub fn room_shapes(space: &FreeSpace, labels: &[u32], config: &ShapeConfig) -> V
         .par_iter()
         .enumerate()
         .skip(1)
-        .filter_map(|(id, cells)| room_shape(space, id as u32, cells, config))
+        .filter_map(|(id, runs)| room_shape(space, id as u32, runs, config))
         .collect()
 }
 
-/// The shape of the room `id` of the cells at columns and rows `xy` (in scan order: rows
-/// ascending, columns ascending within a row); `None` without cells.
-fn room_shape(
-    space: &FreeSpace,
-    id: u32,
-    xy: &[(usize, usize)],
-    config: &ShapeConfig,
-) -> Option<RoomShape> {
+/// The shape of the room `id` of the cells in `runs` (in scan order: rows ascending,
+/// columns ascending within a row); `None` without cells.
+fn room_shape(space: &FreeSpace, id: u32, runs: &[Run], config: &ShapeConfig) -> Option<RoomShape> {
     let res = space.resolution_m;
-    if xy.is_empty() {
-        return None;
-    }
+    let (first, last) = (runs.first()?, runs.last()?);
+    let to_world = space.grid_to_world();
     let (mut sc, mut sr) = (0.0, 0.0);
+    let mut cells = 0usize;
     let mut corners = Vec::new();
     let (mut c_lo, mut c_hi) = (usize::MAX, 0);
     let mut row_start = 0;
-    for (k, &(c, r)) in xy.iter().enumerate() {
-        sc += c as f64 + 0.5;
-        sr += r as f64 + 0.5;
-        c_lo = c_lo.min(c);
-        c_hi = c_hi.max(c);
-        let row_ends = xy.get(k + 1).is_none_or(|&(_, r1)| r1 != r);
+    for (k, run) in runs.iter().enumerate() {
+        let r = run.row as usize;
+        // Summed cell by cell, in scan order (the centroid does not depend on how the
+        // cells were gathered).
+        for c in run.columns() {
+            sc += c as f64 + 0.5;
+            sr += r as f64 + 0.5;
+        }
+        cells += run.len();
+        c_lo = c_lo.min(run.c0 as usize);
+        c_hi = c_hi.max(run.c1 as usize);
+        let row_ends = runs.get(k + 1).is_none_or(|next| next.row != run.row);
         if row_ends {
-            let (c0, c1) = (xy[row_start].0, c);
+            let (c0, c1) = (runs[row_start].c0 as usize, run.c1 as usize);
             for (x, dy) in [(c0, 0), (c0, 1), (c1 + 1, 0), (c1 + 1, 1)] {
-                corners.push(space.grid_point_to_world(x as f64, (r + dy) as f64));
+                corners.push(to_world(x as f64, (r + dy) as f64));
             }
             row_start = k + 1;
         }
     }
-    let k = xy.len() as f64;
-    let centroid = space.grid_point_to_world(sc / k, sr / k);
-    let (r_lo, r_hi) = (xy[0].1, xy[xy.len() - 1].1);
+    let k = cells as f64;
+    let centroid = to_world(sc / k, sr / k);
+    let (r_lo, r_hi) = (first.row as usize, last.row as usize);
     // The rectangle and the outline side by side: a hallway's take most of the time of all
     // rooms, and would otherwise hold one thread while the other ran out of rooms.
     let (rectangles, outline) = rayon::join(
         || {
             let least_area = min_area_rectangle(&corners)?;
-            let tight = tightened(&least_area, space, xy, config.min_side_fill);
+            let tight = tightened(&least_area, space, runs, config.min_side_fill);
             Some((least_area, tight))
         },
         || {
-            let outline_cells = outer_outline(xy, (c_lo, r_lo), (c_hi, r_hi));
+            let outline_cells = outer_outline(runs, (c_lo, r_lo), (c_hi, r_hi));
             let simplified = simplify_closed(&outline_cells, config.outline_tolerance_cells);
-            Polygon2::new(
-                simplified
-                    .iter()
-                    .map(|&(x, y)| space.grid_point_to_world(x, y))
-                    .collect(),
-            )
+            Polygon2::new(simplified.iter().map(|&(x, y)| to_world(x, y)).collect())
         },
     );
     let (least_area, rectangle) = rectangles?;
@@ -222,16 +240,16 @@ fn room_shape(
     })
 }
 
-/// `rectangle` (around the cells at columns and rows `cells`) with each side moved in to
-/// the outermost line of cells parallel to it that holds at least `min_fill` of the fullest
-/// line (see [`ShapeConfig::min_side_fill`]).
+/// `rectangle` (around the cells of `runs`) with each side moved in to the outermost line
+/// of cells parallel to it that holds at least `min_fill` of the fullest line (see
+/// [`ShapeConfig::min_side_fill`]).
 fn tightened(
     rectangle: &RoomRectangle,
     space: &FreeSpace,
-    cells: &[(usize, usize)],
+    runs: &[Run],
     min_fill: f64,
 ) -> RoomRectangle {
-    if min_fill <= 0.0 || cells.is_empty() {
+    if min_fill <= 0.0 || runs.is_empty() {
         return *rectangle;
     }
     let res = space.resolution_m;
@@ -244,12 +262,21 @@ fn tightened(
     );
     let mut along_u = vec![0usize; nu];
     let mut along_v = vec![0usize; nv];
-    for &(c, r) in cells {
-        let d = space.grid_point_to_world(c as f64 + 0.5, r as f64 + 0.5) - rectangle.center;
-        let a = (((d.dot(&u) + half_w) / res).floor().max(0.0) as usize).min(nu - 1);
-        let b = (((d.dot(&v) + half_d) / res).floor().max(0.0) as usize).min(nv - 1);
-        along_u[a] += 1;
-        along_v[b] += 1;
+    // A cell's bins, in bin units from the rectangle's low sides: linear along a run, so
+    // stepped from the run's first cell.
+    let to_world = space.grid_to_world();
+    let step = to_world(1.0, 0.0) - to_world(0.0, 0.0);
+    let (step_u, step_v) = (step.dot(&u) / res, step.dot(&v) / res);
+    for run in runs {
+        let d = to_world(f64::from(run.c0) + 0.5, f64::from(run.row) + 0.5) - rectangle.center;
+        let (bin_u, bin_v) = ((d.dot(&u) + half_w) / res, (d.dot(&v) + half_d) / res);
+        for k in 0..run.len() {
+            let k = k as f64;
+            let a = ((bin_u + k * step_u).floor().max(0.0) as usize).min(nu - 1);
+            let b = ((bin_v + k * step_v).floor().max(0.0) as usize).min(nv - 1);
+            along_u[a] += 1;
+            along_v[b] += 1;
+        }
     }
     // The first and last bins holding at least `min_fill` of the fullest, as offsets of
     // their outer edges from the rectangle's low side.
@@ -272,22 +299,23 @@ fn tightened(
     }
 }
 
-/// The outer boundary of a 4-connected set of cells (columns and rows, in scan order,
-/// within the cell bounds `lo..=hi`) as a closed, counter-clockwise loop
-/// of lattice corners `(col, row)`: cell edges with the set on their left, chained from the
-/// bottom edge of the first cell, which lies on the outer boundary.
-fn outer_outline(
-    cells: &[(usize, usize)],
-    lo: (usize, usize),
-    hi: (usize, usize),
-) -> Vec<(f64, f64)> {
+/// The outer boundary of a 4-connected set of cells (`runs`, in scan order, within the cell
+/// bounds `lo..=hi`) as a closed, counter-clockwise loop of lattice corners `(col, row)`:
+/// cell edges with the set on their left, chained from the bottom edge of the first cell,
+/// which lies on the outer boundary.
+fn outer_outline(runs: &[Run], lo: (usize, usize), hi: (usize, usize)) -> Vec<(f64, f64)> {
     // Local mask with a one-cell margin.
     let bw = hi.0 - lo.0 + 3;
     let bh = hi.1 - lo.1 + 3;
+    let local = |run: &Run| {
+        let r = run.row as usize - lo.1 + 1;
+        let (c0, c1) = (run.c0 as usize - lo.0 + 1, run.c1 as usize - lo.0 + 1);
+        (r, c0, c1)
+    };
     let mut mask = vec![false; bw * bh];
-    for &(c, r) in cells {
-        let (c, r) = (c - lo.0 + 1, r - lo.1 + 1);
-        mask[r * bw + c] = true;
+    for run in runs {
+        let (r, c0, c1) = local(run);
+        mask[r * bw + c0..=r * bw + c1].fill(true);
     }
     let has = |c: usize, r: usize| mask[r * bw + c];
     // Corners form a (bw + 1) x (bh + 1) lattice; each has at most two outgoing edges.
@@ -302,11 +330,10 @@ fn outer_outline(
             slot[1] = to;
         }
     };
-    for r in 1..bh - 1 {
-        for c in 1..bw - 1 {
-            if !has(c, r) {
-                continue;
-            }
+    // The set's cells in scan order.
+    for run in runs {
+        let (r, c0, c1) = local(run);
+        for c in c0..=c1 {
             if !has(c, r - 1) {
                 add((c, r), (c + 1, r));
             }
@@ -321,10 +348,11 @@ fn outer_outline(
             }
         }
     }
-    let Some(&first) = cells.first() else {
+    let Some(first) = runs.first() else {
         return Vec::new();
     };
-    let start = (first.0 - lo.0 + 1, first.1 - lo.1 + 1);
+    let (r, c0, _) = local(first);
+    let start = (c0, r);
     let start_idx = start.1 * cw + start.0;
     let mut pts = Vec::new();
     let mut at = start_idx;
@@ -491,5 +519,49 @@ mod tests {
         assert!((b.outline.area() - 0.32).abs() < 1e-9);
         assert_eq!(b.outline.vertices.len(), 6);
         assert!((b.rectangle.area() - 0.6).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_room_with_two_runs_in_a_row_keeps_its_notch() {
+        // A U of 0.1 m cells: a 10 x 3 base, two 3-cell-wide arms 4 cells high, and in the
+        // arms' rows, another room between them.
+        let (w, h) = (12, 8);
+        let mut labels = vec![0u32; w * h];
+        for r in 0..7 {
+            for c in 1..11 {
+                let arm = !(4..=7).contains(&c);
+                labels[r * w + c] = if r < 3 || arm { 1 } else { 2 };
+            }
+        }
+        let space = FreeSpace {
+            width: w,
+            height: h,
+            resolution_m: 0.1,
+            origin: Pose2::new(1.0, 2.0, 0.0),
+            free: labels.iter().map(|&l| l != 0).collect(),
+        };
+        let shapes = room_shapes(&space, &labels, &ShapeConfig::default());
+        assert_eq!(shapes.len(), 2);
+        let u = &shapes[0];
+        // 30 + 2 * 3 * 4 = 54 cells; the outline has the notch: 8 corners.
+        assert!((u.area_m2 - 0.54).abs() < 1e-9);
+        assert!(
+            (u.outline.area() - 0.54).abs() < 1e-9,
+            "{}",
+            u.outline.area()
+        );
+        assert_eq!(u.outline.vertices.len(), 8, "{:?}", u.outline.vertices);
+        assert!(!u.is_rectangular);
+        // Symmetric about the middle line of the columns, x = 1.0 + 0.6.
+        assert!((u.centroid.x - 1.6).abs() < 1e-9 && u.centroid.y > 2.0);
+        // Its rectangle spans the 10 x 7 cells' box.
+        let r = u.rectangle;
+        let (long, short) = (r.width.max(r.depth), r.width.min(r.depth));
+        assert!(
+            (long - 1.0).abs() < 1e-9 && (short - 0.7).abs() < 1e-9,
+            "{r:?}"
+        );
+        let inner = &shapes[1];
+        assert!(inner.is_rectangular && (inner.area_m2 - 0.16).abs() < 1e-9);
     }
 }
