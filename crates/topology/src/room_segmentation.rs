@@ -507,41 +507,83 @@ fn watershed(
     // free cell has its four neighbours at fixed offsets, with no test of the grid's edges.
     let pw = w + 2;
     let unframed = |p: usize| (p / pw - 1) * w + p % pw - 1;
-    // Counting sort of the free cells by level, highest first; ties in scan order.
-    let mut count: Vec<u32> = Vec::new();
-    for (&f, &l) in free.iter().zip(level) {
-        if f {
-            let l = l as usize;
-            if l >= count.len() {
-                count.resize(l + 1, 0);
+    // Counting sort of the free cells by level, highest first; ties in scan order. The
+    // counts by bands of rows in parallel.
+    let levels = free
+        .par_iter()
+        .zip(level)
+        .filter(|(f, _)| **f)
+        .map(|(_, &l)| l as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let count: Vec<u32> = row_bands(h)
+        .into_par_iter()
+        .map(|rows| {
+            let mut c = vec![0u32; levels];
+            let cells = rows.start * w..rows.end * w;
+            for (&f, &l) in free[cells.clone()].iter().zip(&level[cells]) {
+                if f {
+                    c[l as usize] += 1;
+                }
             }
-            count[l] += 1;
-        }
-    }
+            c
+        })
+        .reduce(
+            || vec![0u32; levels],
+            |mut a, b| {
+                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                a
+            },
+        );
     // The first slot of each level, highest level first.
-    let mut start = vec![0u32; count.len()];
+    let mut start = vec![0u32; levels];
     let mut next = 0u32;
-    for l in (0..count.len()).rev() {
+    for l in (0..levels).rev() {
         start[l] = next;
         next += count[l];
     }
     let mut order = vec![0u32; next as usize];
+    // The slots are filled by two groups of levels side by side, the higher and the lower
+    // half of the cells (each group's slots are one stretch of `order`); each visits the
+    // cells in scan order, so ties stay in scan order.
+    // Levels `split..` are the higher group; `start[split - 1]` slots are theirs.
+    let slots_above = |split: usize| if split == 0 { next } else { start[split - 1] };
+    let split = (1..=levels)
+        .rev()
+        .find(|&l| slots_above(l) >= next / 2)
+        .unwrap_or(0);
+    let (high, low) = order.split_at_mut(slots_above(split) as usize);
+    let fill = |slots: &mut [u32], lo: usize, hi: usize| {
+        // Levels `lo..hi`; slots counted from the stretch's start.
+        let offset = start.get(hi.wrapping_sub(1)).copied().unwrap_or(0);
+        let mut slot: Vec<u32> = start[lo..hi].iter().map(|&s| s - offset).collect();
+        for r in 0..h {
+            for c in 0..w {
+                let i = r * w + c;
+                let l = level[i] as usize;
+                if free[i] && (lo..hi).contains(&l) {
+                    let k = &mut slot[l - lo];
+                    slots[*k as usize] = ((r + 1) * pw + c + 1) as u32;
+                    *k += 1;
+                }
+            }
+        }
+    };
+    rayon::join(|| fill(high, split, levels), || fill(low, 0, split));
     // Each cell's level and basin side by side: the flooding visits cells all over the
     // grid, and a neighbour's two values then share a cache line. Blocked cells and the
     // frame have no basin.
-    let mut cell: Vec<[u32; 2]> = vec![[0, NONE]; pw * (h + 2)];
-    for r in 0..h {
-        for c in 0..w {
-            let i = r * w + c;
-            let p = (r + 1) * pw + c + 1;
-            cell[p][0] = level[i];
-            if free[i] {
-                let slot = &mut start[level[i] as usize];
-                order[*slot as usize] = p as u32;
-                *slot += 1;
+    let mut cell: Vec<[u32; 2]> = (0..pw * (h + 2))
+        .into_par_iter()
+        .map(|p| {
+            let (r, c) = (p / pw, p % pw);
+            if r == 0 || r > h || c == 0 || c > w {
+                [0, NONE]
+            } else {
+                [level[(r - 1) * w + c - 1], NONE]
             }
-        }
-    }
+        })
+        .collect();
 
     let mut peaks: Vec<u32> = Vec::new();
     let mut first_meeting: HashMap<u64, Saddle, BuildHasherDefault<PairHasher>> =
@@ -589,13 +631,10 @@ fn watershed(
             }
         }
     }
-    let mut basin_of = vec![NONE; w * h];
-    for r in 0..h {
-        let framed_row = &cell[(r + 1) * pw + 1..(r + 1) * pw + 1 + w];
-        for (b, &[_, basin]) in basin_of[r * w..(r + 1) * w].iter_mut().zip(framed_row) {
-            *b = basin;
-        }
-    }
+    let basin_of: Vec<u32> = (0..w * h)
+        .into_par_iter()
+        .map(|i| cell[(i / w + 1) * pw + i % w + 1][1])
+        .collect();
     let mut saddles: Vec<Saddle> = first_meeting
         .into_values()
         .map(|s| Saddle {
