@@ -42,17 +42,21 @@ impl PlaneBasis {
 }
 
 /// The convex hull of many points, computed from the extreme points of each row of height
-/// `row_m` (in `y`): exact up to `row_m`, and linear in the number of points.
-pub fn convex_hull_by_rows(points: impl Iterator<Item = Point2>, row_m: f64) -> Vec<Point2> {
-    let pts: Vec<Point2> = points.collect();
-    convex_hull_of_rows(&pts, row_m)
+/// `row_m` (in `y`): exact up to `row_m`, and linear in the number of points. Non-finite
+/// points are left out.
+pub fn convex_hull_of_rows(points: &[Point2], row_m: f64) -> Vec<Point2> {
+    convex_hull_of_row_extremes(points.iter().copied(), row_m)
 }
 
-/// [`convex_hull_by_rows`] of a slice; non-finite points are left out.
-pub fn convex_hull_of_rows(points: &[Point2], row_m: f64) -> Vec<Point2> {
-    let finite = |p: &&Point2| p.x.is_finite() && p.y.is_finite();
+/// [`convex_hull_of_rows`] of points that can be gone through twice (once for their
+/// extent, once for the rows' extremes) instead of gathered.
+fn convex_hull_of_row_extremes(
+    points: impl Iterator<Item = Point2> + Clone,
+    row_m: f64,
+) -> Vec<Point2> {
+    let finite = |p: &Point2| p.x.is_finite() && p.y.is_finite();
     let (lo, hi) = points
-        .iter()
+        .clone()
         .filter(finite)
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
             (a.min(p.y), b.max(p.y))
@@ -61,23 +65,23 @@ pub fn convex_hull_of_rows(points: &[Point2], row_m: f64) -> Vec<Point2> {
     let mut extremes: Vec<Point2> = Vec::new();
     if rows_needed.is_finite() && rows_needed < 2e5 {
         let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; rows_needed as usize + 1];
-        for p in points.iter().filter(finite) {
+        for p in points.filter(finite) {
             let row = &mut rows[((p.y - lo) / row_m) as usize];
             match row {
                 Some((l, h)) => {
                     if p.x < l.x {
-                        *l = *p;
+                        *l = p;
                     }
                     if p.x > h.x {
-                        *h = *p;
+                        *h = p;
                     }
                 }
-                None => *row = Some((*p, *p)),
+                None => *row = Some((p, p)),
             }
         }
         extremes.extend(rows.iter().flatten().flat_map(|(l, h)| [*l, *h]));
     } else {
-        extremes = points.iter().filter(finite).copied().collect();
+        extremes = points.filter(finite).collect();
     }
     convex_hull(&extremes)
 }
@@ -121,29 +125,35 @@ pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3
         return hull_of(basis, convex_hull_of_rows(&projected, HULL_ROW_M));
     }
     let (w, h) = (w as usize, h as usize);
-    let cell = |q: &Point2| {
-        let x = ((q.x - lo.x) / ISOLATION_CELL_M) as usize;
-        let y = ((q.y - lo.y) / ISOLATION_CELL_M) as usize;
-        (x.min(w - 1), y.min(h - 1))
-    };
+    // Each point's cell, found once for the counts and the test.
+    let cell_of: Vec<u32> = projected
+        .iter()
+        .map(|q| {
+            let x = ((q.x - lo.x) / ISOLATION_CELL_M) as usize;
+            let y = ((q.y - lo.y) / ISOLATION_CELL_M) as usize;
+            (y.min(h - 1) * w + x.min(w - 1)) as u32
+        })
+        .collect();
     let mut count = vec![0u32; w * h];
-    for q in &projected {
-        let (x, y) = cell(q);
-        count[y * w + x] = count[y * w + x].saturating_add(1);
+    for &c in &cell_of {
+        count[c as usize] = count[c as usize].saturating_add(1);
     }
-    let isolated = |x: usize, y: usize| {
-        if count[y * w + x] > 1 {
+    let isolated = |c: u32| {
+        let c = c as usize;
+        if count[c] > 1 {
             return false;
         }
+        let (x, y) = (c % w, c / w);
         let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
         let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
         (y0..=y1).all(|yy| (x0..=x1).all(|xx| (xx, yy) == (x, y) || count[yy * w + xx] == 0))
     };
-    let kept = projected.iter().filter(|q| {
-        let (x, y) = cell(q);
-        !isolated(x, y)
-    });
-    hull_of(basis, convex_hull_by_rows(kept.copied(), HULL_ROW_M))
+    let kept = projected
+        .iter()
+        .zip(&cell_of)
+        .filter(|&(_, &c)| !isolated(c))
+        .map(|(q, _)| *q);
+    hull_of(basis, convex_hull_of_row_extremes(kept, HULL_ROW_M))
 }
 
 /// The hull with the counter-clockwise in-plane vertices `vertices_2d`.
@@ -182,7 +192,7 @@ mod tests {
             })
             .collect();
         let exact = Polygon2::new(convex_hull(&pts)).area();
-        let rows = Polygon2::new(convex_hull_by_rows(pts.iter().copied(), 0.01)).area();
+        let rows = Polygon2::new(convex_hull_of_rows(&pts, 0.01)).area();
         assert!((exact - rows).abs() < 0.02 * exact, "{exact} {rows}");
     }
 
