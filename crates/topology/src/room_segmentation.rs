@@ -173,7 +173,6 @@ pub fn segment_rooms(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegm
 fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmentation {
     let (mut space, clutter_cells) = input.without_clutter(config.clutter_max_area_m2);
     let (w, h) = (space.width, space.height);
-    let n = w * h;
     let res = space.resolution_m;
     let barriers = if config.close_openings {
         opening_barriers(&space, &config.lines)
@@ -212,10 +211,33 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
     join_passages(&space, &barriers, &basin_of, min_room_cells, &mut sets);
 
     // Regions too small for a room join the neighbour with the widest saddle.
-    let mut basin_area = vec![0usize; peaks.len()];
-    for &b in basin_of.iter().filter(|&&b| b != NONE) {
-        basin_area[b as usize] += 1;
-    }
+    // Each basin's cells and its first cell in scan order, by bands of rows in parallel.
+    let basins = peaks.len();
+    let (basin_area, first_cell) = row_bands(h)
+        .into_par_iter()
+        .map(|rows| {
+            let mut area = vec![0usize; basins];
+            let mut first = vec![usize::MAX; basins];
+            for i in rows.start * w..rows.end * w {
+                let b = basin_of[i];
+                if b != NONE {
+                    area[b as usize] += 1;
+                    first[b as usize] = first[b as usize].min(i);
+                }
+            }
+            (area, first)
+        })
+        .reduce(
+            || (vec![0usize; basins], vec![usize::MAX; basins]),
+            |(mut area, mut first), (a, f)| {
+                area.iter_mut().zip(&a).for_each(|(x, y)| *x += y);
+                first
+                    .iter_mut()
+                    .zip(&f)
+                    .for_each(|(x, y)| *x = (*x).min(*y));
+                (area, first)
+            },
+        );
     let mut area = vec![0usize; peaks.len()];
     for (b, &cells) in basin_area.iter().enumerate() {
         area[sets.find(b as u32) as usize] += cells;
@@ -239,34 +261,40 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
     // The room id of each set's root (0: none yet); indexed, not hashed: it is looked up
     // for every free cell.
     let mut id_of_root: Vec<u32> = vec![0; sets.parent.len()];
-    // The same per basin, as found in scan order (NONE: not met yet).
-    let mut id_of_basin: Vec<u32> = vec![NONE; peaks.len()];
+    // The same per basin (0: none), given to the basins in the order of their first cells:
+    // rooms are numbered in scan order.
+    let mut id_of_basin: Vec<u32> = vec![0; basins];
     let mut rooms: Vec<RoomRegion> = Vec::new();
-    let mut labels = vec![0u32; n];
-    for i in 0..n {
-        let b = basin_of[i];
-        if b == NONE {
+    let mut by_first: Vec<u32> = (0..basins as u32)
+        .filter(|&b| first_cell[b as usize] != usize::MAX)
+        .collect();
+    by_first.sort_unstable_by_key(|&b| first_cell[b as usize]);
+    for b in by_first {
+        let root = sets.find(b);
+        if (area[root as usize] as f64) < min_free_cells {
             continue;
         }
-        if id_of_basin[b as usize] == NONE {
-            let root = sets.find(b);
-            id_of_basin[b as usize] = if (area[root as usize] as f64) < min_free_cells {
+        let slot = &mut id_of_root[root as usize];
+        if *slot == 0 {
+            rooms.push(RoomRegion {
+                id: rooms.len() as u32 + 1,
+                cells: area[root as usize],
+                peak_clearance_m: sets.peak_m[root as usize],
+            });
+            *slot = rooms.len() as u32;
+        }
+        id_of_basin[b as usize] = *slot;
+    }
+    let mut labels: Vec<u32> = basin_of
+        .par_iter()
+        .map(|&b| {
+            if b == NONE {
                 0
             } else {
-                let slot = &mut id_of_root[root as usize];
-                if *slot == 0 {
-                    rooms.push(RoomRegion {
-                        id: rooms.len() as u32 + 1,
-                        cells: area[root as usize],
-                        peak_clearance_m: sets.peak_m[root as usize],
-                    });
-                    *slot = rooms.len() as u32;
-                }
-                *slot
-            };
-        }
-        labels[i] = id_of_basin[b as usize];
-    }
+                id_of_basin[b as usize]
+            }
+        })
+        .collect();
 
     let mut doors = find_doors(&space, &level, &saddles, &mut sets, &id_of_root, config);
     doors.extend(barrier_doors(&space, &barriers, &labels, &doors, config));
