@@ -218,8 +218,8 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
         .map(|rows| {
             let mut area = vec![0usize; basins];
             let mut first = vec![usize::MAX; basins];
-            for i in rows.start * w..rows.end * w {
-                let b = basin_of[i];
+            let cells = rows.start * w..rows.end * w;
+            for (i, &b) in cells.clone().zip(&basin_of[cells]) {
                 if b != NONE {
                     area[b as usize] += 1;
                     first[b as usize] = first[b as usize].min(i);
