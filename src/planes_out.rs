@@ -11,10 +11,10 @@
 //!   outline.svg     top view: walls, gaps, the room rectangle
 //! ```
 
-use hybridmap_formats::pcd::{PcdEncoding, write_pcd};
-use hybridmap_formats::ply::{PlyEncoding, write_ply};
+use hybridmap_formats::pcd::{PcdEncoding, write_pcd_view};
+use hybridmap_formats::ply::{PlyEncoding, write_ply_view};
 use hybridmap_formats::{
-    FormatError, PointCloud, ScalarKind, write_atomically, write_bytes_atomically,
+    ChannelValues, CloudView, FormatError, ScalarKind, write_atomically, write_bytes_atomically,
 };
 use hybridmap_planes::{PlaneLabel, PlaneMap, ScanSet};
 use serde::Serialize;
@@ -231,34 +231,34 @@ fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutE
 
 /// `segmented.pcd`: every input point with its plane.
 fn write_segmented(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
-    let mut segmented = PointCloud::from_points(set.points.clone());
-    segmented.set_channel(
+    // Borrowed as they are: the points and their planes are written without a copy.
+    let segmented = CloudView::unorganized(&set.points).with_channel(
         "plane",
         ScalarKind::I32,
-        map.point_planes.iter().map(|&p| f64::from(p)).collect(),
+        ChannelValues::I32(&map.point_planes),
     );
-    write_pcd(&dir.join("segmented.pcd"), &segmented, PcdEncoding::Binary)?;
+    write_pcd_view(&dir.join("segmented.pcd"), &segmented, PcdEncoding::Binary)?;
     Ok(())
 }
 
 /// `planes.ply`: the points on planes, coloured by label.
 fn write_coloured(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
-    let on_planes: Vec<usize> = (0..set.points.len())
-        .filter(|&i| map.point_planes[i] >= 0)
-        .collect();
-    let mut coloured = PointCloud::from_points(on_planes.iter().map(|&i| set.points[i]).collect());
-    let colours: Vec<[u8; 3]> = on_planes
-        .iter()
-        .map(|&i| label_colour(map.planes[map.point_planes[i] as usize].label))
-        .collect();
-    for (k, name) in ["red", "green", "blue"].iter().enumerate() {
-        coloured.set_channel(
-            name,
-            ScalarKind::U8,
-            colours.iter().map(|c| f64::from(c[k])).collect(),
-        );
+    let mut points: Vec<[f32; 3]> = Vec::new();
+    let mut colours: [Vec<u8>; 3] = Default::default();
+    for (p, &plane) in set.points.iter().zip(&map.point_planes) {
+        if plane >= 0 {
+            points.push(*p);
+            let c = label_colour(map.planes[plane as usize].label);
+            for (channel, v) in colours.iter_mut().zip(c) {
+                channel.push(v);
+            }
+        }
     }
-    write_ply(
+    let mut coloured = CloudView::unorganized(&points);
+    for (name, values) in ["red", "green", "blue"].into_iter().zip(&colours) {
+        coloured = coloured.with_channel(name, ScalarKind::U8, ChannelValues::U8(values));
+    }
+    write_ply_view(
         &dir.join("planes.ply"),
         &coloured,
         PlyEncoding::BinaryLittleEndian,

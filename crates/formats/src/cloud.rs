@@ -112,6 +112,125 @@ impl PointCloud {
     }
 }
 
+/// The values of a channel to write, borrowed in the type they are kept in (see
+/// [`CloudView`]); every variant converts to `f64` exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ChannelValues<'a> {
+    /// As a [`Channel`] holds them.
+    F64(&'a [f64]),
+    /// Signed 32-bit integers (plane ids, labels).
+    I32(&'a [i32]),
+    /// Bytes (colour components).
+    U8(&'a [u8]),
+}
+
+impl<'a> ChannelValues<'a> {
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        match self {
+            ChannelValues::F64(v) => v.len(),
+            ChannelValues::I32(v) => v.len(),
+            ChannelValues::U8(v) => v.len(),
+        }
+    }
+
+    /// Whether there are no values.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Value `i`, if there is one.
+    pub fn get(&self, i: usize) -> Option<f64> {
+        match self {
+            ChannelValues::F64(v) => v.get(i).copied(),
+            ChannelValues::I32(v) => v.get(i).map(|&x| f64::from(x)),
+            ChannelValues::U8(v) => v.get(i).map(|&x| f64::from(x)),
+        }
+    }
+
+    /// The values `range` (empty past the end).
+    pub fn slice(&self, range: std::ops::Range<usize>) -> ChannelValues<'a> {
+        match self {
+            ChannelValues::F64(v) => ChannelValues::F64(v.get(range).unwrap_or(&[])),
+            ChannelValues::I32(v) => ChannelValues::I32(v.get(range).unwrap_or(&[])),
+            ChannelValues::U8(v) => ChannelValues::U8(v.get(range).unwrap_or(&[])),
+        }
+    }
+}
+
+/// A channel of a [`CloudView`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelView<'a> {
+    /// Field name in the file.
+    pub name: &'a str,
+    /// Storage type in the file.
+    pub kind: ScalarKind,
+    /// One value per point, in point order.
+    pub values: ChannelValues<'a>,
+}
+
+/// A cloud to write, borrowed from wherever its values already are: the PCD and PLY writers
+/// take one, so that a large cloud is not first copied into a [`PointCloud`] and its `f64`
+/// channels. The fields mean what [`PointCloud`]'s do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CloudView<'a> {
+    /// Point positions, metres.
+    pub points: &'a [[f32; 3]],
+    /// Other per-point fields, in file order.
+    pub channels: Vec<ChannelView<'a>>,
+    /// Organization: columns.
+    pub width: usize,
+    /// Organization: rows.
+    pub height: usize,
+    /// `parent_from_cloud`, as PCD's `VIEWPOINT`.
+    pub viewpoint: Isometry3,
+}
+
+impl<'a> CloudView<'a> {
+    /// An unorganized cloud of `points`, with no channels and an identity viewpoint.
+    pub fn unorganized(points: &'a [[f32; 3]]) -> Self {
+        CloudView {
+            points,
+            channels: Vec::new(),
+            width: points.len(),
+            height: 1,
+            viewpoint: Isometry3::identity(),
+        }
+    }
+
+    /// The view with one more channel.
+    pub fn with_channel(
+        mut self,
+        name: &'a str,
+        kind: ScalarKind,
+        values: ChannelValues<'a>,
+    ) -> Self {
+        self.channels.push(ChannelView { name, kind, values });
+        self
+    }
+}
+
+impl PointCloud {
+    /// The cloud as a [`CloudView`].
+    pub fn view(&self) -> CloudView<'_> {
+        CloudView {
+            points: &self.points,
+            channels: self
+                .channels
+                .iter()
+                .map(|c| ChannelView {
+                    name: &c.name,
+                    kind: c.kind,
+                    values: ChannelValues::F64(&c.values),
+                })
+                .collect(),
+            width: self.width,
+            height: self.height,
+            viewpoint: self.viewpoint,
+        }
+    }
+}
+
 /// Reads a cloud by the file's extension: `.pcd`, `.ply`, `.xyz` (also `.txt`/`.pts` as XYZ).
 ///
 /// The extension is compared case-insensitively; any other extension (or none) is an error

@@ -21,5 +21,7 @@ pub mod tum;
 pub mod xyz;
 
 pub use atomic::{write_atomically, write_bytes_atomically};
-pub use cloud::{Channel, PointCloud, ScalarKind, read_cloud};
+pub use cloud::{
+    Channel, ChannelValues, ChannelView, CloudView, PointCloud, ScalarKind, read_cloud,
+};
 pub use error::{FormatError, Location};

@@ -24,8 +24,10 @@
 //! expects. `WIDTH`/`HEIGHT` come from the cloud and `VIEWPOINT` from its viewpoint.
 
 use crate::atomic::{WRITE_BUFFER_BYTES, invalid_input, write_atomically};
-use crate::scalar::{Scalar, decode_column, encode_column};
-use crate::{Channel, FormatError, Location, PointCloud, ScalarKind, lzf};
+use crate::scalar::{Scalar, decode_column, encode_values};
+use crate::{
+    Channel, ChannelValues, CloudView, FormatError, Location, PointCloud, ScalarKind, lzf,
+};
 use hybridmap_geometry::Isometry3;
 use hybridmap_geometry::nalgebra::{Quaternion, Translation3, UnitQuaternion};
 use std::borrow::Cow;
@@ -142,6 +144,15 @@ pub fn parse_pcd(bytes: &[u8], name: &Path) -> Result<PointCloud, FormatError> {
 pub fn write_pcd(
     path: &Path,
     cloud: &PointCloud,
+    encoding: PcdEncoding,
+) -> Result<(), FormatError> {
+    write_pcd_view(path, &cloud.view(), encoding)
+}
+
+/// [`write_pcd`] of a borrowed cloud.
+pub fn write_pcd_view(
+    path: &Path,
+    cloud: &CloudView<'_>,
     encoding: PcdEncoding,
 ) -> Result<(), FormatError> {
     let columns = check_cloud(cloud).map_err(|m| FormatError::invalid(path, Location::None, m))?;
@@ -708,10 +719,10 @@ struct Column<'a> {
 #[derive(Clone, Copy)]
 enum Source<'a> {
     Coord(usize),
-    Channel(&'a [f64]),
+    Channel(ChannelValues<'a>),
 }
 
-fn check_cloud(cloud: &PointCloud) -> Result<Vec<Column<'_>>, String> {
+fn check_cloud<'a>(cloud: &CloudView<'a>) -> Result<Vec<Column<'a>>, String> {
     let n = cloud.points.len();
     if cloud.width.checked_mul(cloud.height) != Some(n) {
         return Err(format!(
@@ -719,7 +730,7 @@ fn check_cloud(cloud: &PointCloud) -> Result<Vec<Column<'_>>, String> {
             cloud.width, cloud.height
         ));
     }
-    let mut columns: Vec<Column<'_>> = ["x", "y", "z"]
+    let mut columns: Vec<Column<'a>> = ["x", "y", "z"]
         .iter()
         .enumerate()
         .map(|(i, name)| Column {
@@ -745,13 +756,13 @@ fn check_cloud(cloud: &PointCloud) -> Result<Vec<Column<'_>>, String> {
                 ch.name
             ));
         }
-        if ["x", "y", "z"].contains(&ch.name.as_str()) {
+        if ["x", "y", "z"].contains(&ch.name) {
             return Err(format!("a channel may not be named `{}`", ch.name));
         }
         columns.push(Column {
-            name: &ch.name,
+            name: ch.name,
             scalar: Scalar::of_kind(ch.kind),
-            source: Source::Channel(&ch.values),
+            source: Source::Channel(ch.values),
         });
     }
     Ok(columns)
@@ -769,13 +780,13 @@ fn type_letter(column: &Column<'_>) -> &'static str {
 fn column_value(points: &[[f32; 3]], source: Source<'_>, i: usize) -> f64 {
     match source {
         Source::Coord(c) => points.get(i).map_or(0.0, |p| f64::from(p[c])),
-        Source::Channel(v) => v.get(i).copied().unwrap_or(0.0),
+        Source::Channel(v) => v.get(i).unwrap_or(0.0),
     }
 }
 
 fn write_body(
     w: &mut dyn Write,
-    cloud: &PointCloud,
+    cloud: &CloudView<'_>,
     columns: &[Column<'_>],
     encoding: PcdEncoding,
 ) -> io::Result<()> {
@@ -816,7 +827,7 @@ fn write_body(
                         w.write_all(b" ")?;
                     }
                     c.scalar
-                        .write_text(w, column_value(&cloud.points, c.source, i))?;
+                        .write_text(w, column_value(cloud.points, c.source, i))?;
                 }
                 w.write_all(b"\n")?;
             }
@@ -833,9 +844,7 @@ fn write_body(
                 for c in columns {
                     let source = match c.source {
                         Source::Coord(k) => Source::Coord(k),
-                        Source::Channel(values) => {
-                            Source::Channel(values.get(start..end).unwrap_or(&[]))
-                        }
+                        Source::Channel(values) => Source::Channel(values.slice(start..end)),
                     };
                     fill_column(
                         bytes.get_mut(offset..).unwrap_or(&mut []),
@@ -857,7 +866,7 @@ fn write_body(
             for c in columns {
                 let size = c.scalar.size();
                 let block = buf.get_mut(offset..offset + n * size).unwrap_or(&mut []);
-                fill_column(block, size, &cloud.points, c);
+                fill_column(block, size, cloud.points, c);
                 offset += n * size;
             }
             let compressed = lzf::compress(&buf);
@@ -881,9 +890,7 @@ fn fill_column(out: &mut [u8], stride: usize, points: &[[f32; 3]], column: &Colu
                 }
             }
         }
-        Source::Channel(values) => {
-            encode_column(out, stride, values.iter().copied(), column.scalar, false);
-        }
+        Source::Channel(values) => encode_values(out, stride, values, column.scalar, false),
     }
 }
 
@@ -1312,6 +1319,56 @@ mod tests {
         let path = dir.path().join("blocks.pcd");
         write_pcd(&path, &cloud, PcdEncoding::Binary)?;
         assert!(same(&cloud, &read_pcd(&path)?));
+        Ok(())
+    }
+
+    #[test]
+    fn a_borrowed_view_writes_the_bytes_of_its_cloud() -> Result<(), Box<dyn std::error::Error>> {
+        // Integer and byte channels kept in their own types, over several write blocks.
+        let n = 2 * WRITE_BUFFER_BYTES / 17 + 5;
+        let points: Vec<[f32; 3]> = (0..n)
+            .map(|i| [i as f32 * 0.25, -(i as f32), (i % 5) as f32])
+            .collect();
+        let planes: Vec<i32> = (0..n).map(|i| (i % 13) as i32 - 1).collect();
+        let shade: Vec<u8> = (0..n).map(|i| (i * 7 % 256) as u8).collect();
+        let mut cloud = PointCloud::from_points(points.clone());
+        cloud.set_channel(
+            "plane",
+            ScalarKind::I32,
+            planes.iter().map(|&p| f64::from(p)).collect(),
+        );
+        cloud.set_channel(
+            "shade",
+            ScalarKind::U8,
+            shade.iter().map(|&s| f64::from(s)).collect(),
+        );
+        let view = CloudView::unorganized(&points)
+            .with_channel("plane", ScalarKind::I32, ChannelValues::I32(&planes))
+            .with_channel("shade", ScalarKind::U8, ChannelValues::U8(&shade));
+        let dir = tempfile::tempdir()?;
+        let (a, b) = (dir.path().join("a.pcd"), dir.path().join("b.pcd"));
+        for enc in [
+            PcdEncoding::Ascii,
+            PcdEncoding::Binary,
+            PcdEncoding::BinaryCompressed,
+        ] {
+            write_pcd(&a, &cloud, enc)?;
+            write_pcd_view(&b, &view, enc)?;
+            assert_eq!(std::fs::read(&a)?, std::fs::read(&b)?, "{enc:?}");
+        }
+        // A channel of the wrong length is refused, naming the file, and nothing is written.
+        let short = CloudView::unorganized(&points).with_channel(
+            "plane",
+            ScalarKind::I32,
+            ChannelValues::I32(&planes[1..]),
+        );
+        let bad = dir.path().join("bad.pcd");
+        let e = write_pcd_view(&bad, &short, PcdEncoding::Binary).expect_err("refused");
+        assert!(
+            e.to_string().contains("bad.pcd") && e.to_string().contains("plane"),
+            "{e}"
+        );
+        assert!(!bad.exists());
         Ok(())
     }
 

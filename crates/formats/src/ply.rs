@@ -20,8 +20,8 @@
 //! `blue`).
 
 use crate::atomic::{WRITE_BUFFER_BYTES, write_atomically};
-use crate::scalar::{Scalar, decode_column, encode_column};
-use crate::{Channel, FormatError, Location, PointCloud};
+use crate::scalar::{Scalar, decode_column, encode_column, encode_values};
+use crate::{Channel, CloudView, FormatError, Location, PointCloud};
 use hybridmap_geometry::Isometry3;
 use hybridmap_geometry::nalgebra::{Quaternion, Translation3, UnitQuaternion};
 use std::io::{self, Write};
@@ -549,6 +549,15 @@ pub fn write_ply(
     cloud: &PointCloud,
     encoding: PlyEncoding,
 ) -> Result<(), FormatError> {
+    write_ply_view(path, &cloud.view(), encoding)
+}
+
+/// [`write_ply`] of a borrowed cloud.
+pub fn write_ply_view(
+    path: &Path,
+    cloud: &CloudView<'_>,
+    encoding: PlyEncoding,
+) -> Result<(), FormatError> {
     let n = cloud.points.len();
     for ch in &cloud.channels {
         let problem = if ch.values.len() != n {
@@ -563,7 +572,7 @@ pub fn write_ply(
                 "channel name `{}` cannot be written to PLY",
                 ch.name
             ))
-        } else if ["x", "y", "z"].contains(&ch.name.as_str()) {
+        } else if ["x", "y", "z"].contains(&ch.name) {
             Some(format!("a channel may not be named `{}`", ch.name))
         } else {
             None
@@ -575,7 +584,7 @@ pub fn write_ply(
     write_atomically(path, |w| write_body(w, cloud, encoding))
 }
 
-fn write_body(w: &mut dyn Write, cloud: &PointCloud, encoding: PlyEncoding) -> io::Result<()> {
+fn write_body(w: &mut dyn Write, cloud: &CloudView<'_>, encoding: PlyEncoding) -> io::Result<()> {
     let n = cloud.points.len();
     let format = match encoding {
         PlyEncoding::Ascii => "ascii",
@@ -619,7 +628,7 @@ fn write_body(w: &mut dyn Write, cloud: &PointCloud, encoding: PlyEncoding) -> i
                 }
                 for (ch, s) in cloud.channels.iter().zip(&scalars) {
                     w.write_all(b" ")?;
-                    s.write_text(w, ch.values.get(i).copied().unwrap_or(0.0))?;
+                    s.write_text(w, ch.values.get(i).unwrap_or(0.0))?;
                 }
                 w.write_all(b"\n")?;
             }
@@ -647,8 +656,7 @@ fn write_body(w: &mut dyn Write, cloud: &PointCloud, encoding: PlyEncoding) -> i
                 let mut offset = 12;
                 for (ch, s) in cloud.channels.iter().zip(&scalars) {
                     let out = bytes.get_mut(offset..).unwrap_or(&mut []);
-                    let values = ch.values.get(start..end).unwrap_or(&[]);
-                    encode_column(out, stride, values.iter().copied(), *s, big);
+                    encode_values(out, stride, ch.values.slice(start..end), *s, big);
                     offset += s.size();
                 }
                 w.write_all(bytes)?;
@@ -954,6 +962,48 @@ mod tests {
         ] {
             write_ply(&path, &cloud, enc)?;
             assert!(same(&cloud, &read_ply(&path)?), "{enc:?}");
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn a_borrowed_view_writes_the_bytes_of_its_cloud() -> Result<(), Box<dyn std::error::Error>> {
+        use crate::ChannelValues;
+        // Byte colours and an integer channel kept in their own types, over several blocks.
+        let n = 2 * WRITE_BUFFER_BYTES / 19 + 7;
+        let points: Vec<[f32; 3]> = (0..n)
+            .map(|i| [i as f32 * 0.5, (i % 9) as f32, -(i as f32)])
+            .collect();
+        let colours: Vec<Vec<u8>> = (0..3)
+            .map(|k| (0..n).map(|i| ((i * (k + 2)) % 256) as u8).collect())
+            .collect();
+        let ids: Vec<i32> = (0..n).map(|i| (i % 11) as i32 - 1).collect();
+        let mut cloud = PointCloud::from_points(points.clone());
+        let mut view = CloudView::unorganized(&points);
+        for (name, c) in ["red", "green", "blue"].into_iter().zip(&colours) {
+            cloud.set_channel(
+                name,
+                ScalarKind::U8,
+                c.iter().map(|&v| f64::from(v)).collect(),
+            );
+            view = view.with_channel(name, ScalarKind::U8, ChannelValues::U8(c));
+        }
+        cloud.set_channel(
+            "id",
+            ScalarKind::I32,
+            ids.iter().map(|&v| f64::from(v)).collect(),
+        );
+        view = view.with_channel("id", ScalarKind::I32, ChannelValues::I32(&ids));
+        let dir = tempfile::tempdir()?;
+        let (a, b) = (dir.path().join("a.ply"), dir.path().join("b.ply"));
+        for enc in [
+            PlyEncoding::Ascii,
+            PlyEncoding::BinaryLittleEndian,
+            PlyEncoding::BinaryBigEndian,
+        ] {
+            write_ply(&a, &cloud, enc)?;
+            write_ply_view(&b, &view, enc)?;
+            assert_eq!(std::fs::read(&a)?, std::fs::read(&b)?, "{enc:?}");
         }
         Ok(())
     }

@@ -1,6 +1,6 @@
 //! Scalar storage types of binary and text point formats, and fast column codecs.
 
-use crate::ScalarKind;
+use crate::{ChannelValues, ScalarKind};
 use std::io::{self, Write};
 
 /// A file's storage type of one value: [`ScalarKind`] plus the 64-bit integers of PCD.
@@ -249,6 +249,33 @@ pub(crate) fn encode_column(
         Scalar::U64 => column!(u64),
         Scalar::F32 => column!(f32),
         Scalar::F64 => column!(f64),
+    }
+}
+
+/// [`encode_column`] of a channel's values, in the type they are kept in.
+pub(crate) fn encode_values(
+    out: &mut [u8],
+    stride: usize,
+    values: ChannelValues<'_>,
+    scalar: Scalar,
+    big_endian: bool,
+) {
+    match values {
+        ChannelValues::F64(v) => encode_column(out, stride, v.iter().copied(), scalar, big_endian),
+        ChannelValues::I32(v) => encode_column(
+            out,
+            stride,
+            v.iter().map(|&x| f64::from(x)),
+            scalar,
+            big_endian,
+        ),
+        ChannelValues::U8(v) => encode_column(
+            out,
+            stride,
+            v.iter().map(|&x| f64::from(x)),
+            scalar,
+            big_endian,
+        ),
     }
 }
 
