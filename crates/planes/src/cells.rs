@@ -16,6 +16,9 @@ const DENSE_CELLS_MAX: u64 = 1 << 24;
 const AXIS_BITS: u32 = 21;
 const AXIS_OFFSET: i64 = 1 << (AXIS_BITS - 1);
 
+/// No packed key: [`pack`] uses 63 bits.
+const NO_KEY: u64 = u64::MAX;
+
 /// Packs a key into a `u64` that sorts like the key (x, then y, then z).
 pub fn pack(key: CellKey) -> Option<u64> {
     let mut packed = 0u64;
@@ -71,16 +74,22 @@ pub struct CellGrid {
 impl CellGrid {
     /// Bins the points `indices` of `points` (non-finite ones are left out).
     pub fn build(points: &[[f32; 3]], indices: &[u32], cell_m: f64) -> CellGrid {
-        let keys: Vec<Option<CellKey>> = indices
+        // Packed (half the memory of the keys themselves); NO_KEY for a point not binned.
+        let keys: Vec<u64> = indices
             .par_iter()
-            .map(|&i| key_of(&points[i as usize], cell_m).filter(|k| pack(*k).is_some()))
+            .map(|&i| {
+                key_of(&points[i as usize], cell_m)
+                    .and_then(pack)
+                    .unwrap_or(NO_KEY)
+            })
             .collect();
+        let binned = |k: &&u64| **k != NO_KEY;
         let (lo, hi) = keys
             .par_iter()
-            .flatten()
+            .filter(binned)
             .fold(
                 || ([i32::MAX; 3], [i32::MIN; 3]),
-                |(lo, hi), k| (min3(lo, *k), max3(hi, *k)),
+                |(lo, hi), &k| (min3(lo, unpack(k)), max3(hi, unpack(k))),
             )
             .reduce(
                 || ([i32::MAX; 3], [i32::MIN; 3]),
@@ -94,7 +103,8 @@ impl CellGrid {
             // A counting sort over the dense box of cells: linear, and stable (points keep
             // their input order within a cell).
             Some(v) if v > 0 && v <= DENSE_CELLS_MAX && v <= 8 * indices.len() as u64 + 4096 => {
-                let linear = |k: &CellKey| {
+                let linear = |packed: u64| {
+                    let k = unpack(packed);
                     let (x, y, z) = (
                         (k[0] - lo[0]) as u64,
                         (k[1] - lo[1]) as u64,
@@ -103,7 +113,7 @@ impl CellGrid {
                     ((x * dims[1] + y) * dims[2] + z) as usize
                 };
                 let mut start = vec![0u32; v as usize + 1];
-                for k in keys.iter().flatten() {
+                for &k in keys.iter().filter(binned) {
                     start[linear(k) + 1] += 1;
                 }
                 for c in 0..v as usize {
@@ -112,8 +122,8 @@ impl CellGrid {
                 let total = start[v as usize] as usize;
                 let mut fill = start.clone();
                 let mut order = vec![0u32; total];
-                for (&i, k) in indices.iter().zip(&keys) {
-                    if let Some(k) = k {
+                for (&i, &k) in indices.iter().zip(&keys) {
+                    if k != NO_KEY {
                         let slot = &mut fill[linear(k)];
                         order[*slot as usize] = i;
                         *slot += 1;
@@ -145,11 +155,12 @@ impl CellGrid {
     }
 
     /// [`CellGrid::build`] for sparse boxes: a sort by packed key.
-    fn build_sorted(indices: &[u32], keys: &[Option<CellKey>], cell_m: f64) -> CellGrid {
+    fn build_sorted(indices: &[u32], keys: &[u64], cell_m: f64) -> CellGrid {
         let mut keyed: Vec<(u64, u32)> = indices
             .iter()
             .zip(keys)
-            .filter_map(|(&i, k)| Some((pack((*k)?)?, i)))
+            .filter(|(_, k)| **k != NO_KEY)
+            .map(|(&i, &k)| (k, i))
             .collect();
         keyed.par_sort_unstable();
         let mut cells = Vec::new();
@@ -267,7 +278,10 @@ mod tests {
         ];
         let idx: Vec<u32> = (0..far.len() as u32).collect();
         let dense_like = CellGrid::build(&far, &idx, 0.5);
-        let keys: Vec<Option<CellKey>> = far.iter().map(|p| key_of(p, 0.5)).collect();
+        let keys: Vec<u64> = far
+            .iter()
+            .map(|p| key_of(p, 0.5).and_then(pack).unwrap_or(NO_KEY))
+            .collect();
         let sorted = CellGrid::build_sorted(&idx, &keys, 0.5);
         assert_eq!(dense_like.cells, sorted.cells);
         assert_eq!(dense_like.order, sorted.order);
