@@ -12,6 +12,7 @@ use hybridmap_formats::{FormatError, PointCloud, read_cloud};
 use hybridmap_geometry::{Isometry3, Point3, Vector3};
 use hybridmap_planes::ScanSet;
 use hybridmap_sim::SimConfig;
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Why scans could not be loaded.
@@ -160,22 +161,25 @@ fn load_index(
 
 /// Adds a cloud's points to `set`, moved by `pose`. The cloud is taken: the first scan's
 /// points (a single cloud's, often millions) then go in without a copy.
-fn add_cloud(set: &mut ScanSet, cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
+fn add_cloud(set: &mut ScanSet, mut cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
     let sensor = pose * Point3::new(sensor_m[0], sensor_m[1], sensor_m[2]);
-    if *pose == Isometry3::identity() {
-        set.push_owned(cloud.points, sensor);
-        return;
+    if *pose != Isometry3::identity() {
+        // In place: a moved copy would be fresh memory as large as the cloud.
+        cloud
+            .points
+            .par_iter_mut()
+            .for_each(|p| *p = moved(p, pose));
     }
-    set.push_owned(transformed(&cloud.points, pose), sensor);
+    set.push_owned(cloud.points, sensor);
 }
 
 /// The points moved by `pose` (`target_from_cloud`).
 pub fn transformed(points: &[[f32; 3]], pose: &Isometry3) -> Vec<[f32; 3]> {
-    points
-        .iter()
-        .map(|p| {
-            let q = pose * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-            [q.x as f32, q.y as f32, q.z as f32]
-        })
-        .collect()
+    points.iter().map(|p| moved(p, pose)).collect()
+}
+
+/// A point moved by `pose`, through `f64`.
+fn moved(p: &[f32; 3], pose: &Isometry3) -> [f32; 3] {
+    let q = pose * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+    [q.x as f32, q.y as f32, q.z as f32]
 }
