@@ -211,13 +211,14 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
     join_passages(&space, &barriers, &basin_of, min_room_cells, &mut sets);
 
     // Regions too small for a room join the neighbour with the widest saddle.
-    // Each basin's cells and its first cell in scan order, by bands of rows in parallel.
+    // Each basin's cells and its first cell in scan order, by bands of rows in parallel
+    // (one pair of lists per parallel split, not per band: their size is the number of
+    // basins).
     let basins = peaks.len();
+    let per_basin = || (vec![0usize; basins], vec![usize::MAX; basins]);
     let (basin_area, first_cell) = row_bands(h)
         .into_par_iter()
-        .map(|rows| {
-            let mut area = vec![0usize; basins];
-            let mut first = vec![usize::MAX; basins];
+        .fold(per_basin, |(mut area, mut first), rows| {
             let cells = rows.start * w..rows.end * w;
             for (i, &b) in cells.clone().zip(&basin_of[cells]) {
                 if b != NONE {
@@ -227,17 +228,14 @@ fn segment_block(input: &FreeSpace, config: &SegmentationConfig) -> RoomSegmenta
             }
             (area, first)
         })
-        .reduce(
-            || (vec![0usize; basins], vec![usize::MAX; basins]),
-            |(mut area, mut first), (a, f)| {
-                area.iter_mut().zip(&a).for_each(|(x, y)| *x += y);
-                first
-                    .iter_mut()
-                    .zip(&f)
-                    .for_each(|(x, y)| *x = (*x).min(*y));
-                (area, first)
-            },
-        );
+        .reduce(per_basin, |(mut area, mut first), (a, f)| {
+            area.iter_mut().zip(&a).for_each(|(x, y)| *x += y);
+            first
+                .iter_mut()
+                .zip(&f)
+                .for_each(|(x, y)| *x = (*x).min(*y));
+            (area, first)
+        });
     let mut area = vec![0usize; peaks.len()];
     for (b, &cells) in basin_area.iter().enumerate() {
         area[sets.find(b as u32) as usize] += cells;
@@ -356,8 +354,9 @@ fn join_passages(
     let root: Vec<u32> = (0..regions as u32).map(|b| sets.find(b)).collect();
     // Each region's area and how many of its cells' sides face a closed opening or a wall;
     // bands of rows in parallel.
-    let counts = |rows: std::ops::Range<usize>| {
-        let mut c = RegionCounts::new(regions);
+    // Folded into one set of counts per parallel split, not per band: their size is the
+    // number of regions.
+    let counts = |mut c: RegionCounts, rows: std::ops::Range<usize>| {
         for row in rows {
             for col in 0..w {
                 let i = row * w + col;
@@ -383,7 +382,7 @@ fn join_passages(
         on_wall,
     } = row_bands(h)
         .into_par_iter()
-        .map(counts)
+        .fold(|| RegionCounts::new(regions), counts)
         .reduce(|| RegionCounts::new(regions), RegionCounts::add);
     let passage = |r: u32| {
         on_barrier[r as usize] > on_wall[r as usize]
@@ -544,18 +543,21 @@ fn watershed(
         .map(|(_, &l)| l as usize + 1)
         .max()
         .unwrap_or(0);
+    // One count per level and parallel split (not per band: levels can be many).
     let count: Vec<u32> = row_bands(h)
         .into_par_iter()
-        .map(|rows| {
-            let mut c = vec![0u32; levels];
-            let cells = rows.start * w..rows.end * w;
-            for (&f, &l) in free[cells.clone()].iter().zip(&level[cells]) {
-                if f {
-                    c[l as usize] += 1;
+        .fold(
+            || vec![0u32; levels],
+            |mut c, rows| {
+                let cells = rows.start * w..rows.end * w;
+                for (&f, &l) in free[cells.clone()].iter().zip(&level[cells]) {
+                    if f {
+                        c[l as usize] += 1;
+                    }
                 }
-            }
-            c
-        })
+                c
+            },
+        )
         .reduce(
             || vec![0u32; levels],
             |mut a, b| {
