@@ -4,7 +4,7 @@
 //!
 //! The `vertex` element becomes the cloud: its `x`, `y` and `z` properties (required, any
 //! scalar type) the points, every other scalar property a [`Channel`] of the matching
-//! [`ScalarKind`] (so `red`/`green`/`blue` of type `uchar` become `U8` channels). List
+//! [`ScalarKind`](crate::ScalarKind) (so `red`/`green`/`blue` of type `uchar` become `U8` channels). List
 //! properties of the vertex element and every other element (e.g. `face` with
 //! `property list uchar int vertex_indices`) are parsed past and ignored, wherever they
 //! come. Types: `char uchar short ushort int uint float double` and their aliases

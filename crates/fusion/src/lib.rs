@@ -4,12 +4,12 @@
 //! 1. [`stop_poses`]: each scan stop placed in the map frame by the SLAM trajectory.
 //! 2. [`walls`]: walls and wall candidates of each stop's planes as 2D segments; the same
 //!    wall seen from several stops fused into one.
-//! 3. [`hybrid_grid`]: the SLAM grid filled with the 3D samples between the floor and the
+//! 3. [`hybrid_grid`](mod@hybrid_grid): the SLAM grid filled with the 3D samples between the floor and the
 //!    robot's height (evidence of all stops combined, what only one stop saw and others saw
 //!    through rejected) and the 3D wall cells marked.
 //! 4. [`room_refinement`]: the room rectangles of the topological map pushed out to the 3D
 //!    walls hidden behind furniture.
-//! 5. [`places`]: table tops and shelves, the semantic places of each room.
+//! 5. [`places`](mod@places): table tops and shelves, the semantic places of each room.
 
 pub mod hybrid_grid;
 pub mod places;
