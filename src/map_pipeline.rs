@@ -156,7 +156,7 @@ pub fn run_pipeline(run: &Path, cfg: &MapConfig, progress: &dyn Progress) -> Res
             let cloud = read_cloud(&dir.join(&entry.file))?;
             let iso = pose.to_isometry3(0.0);
             let sensor = iso * Point3::new(mount[0], mount[1], mount[2]);
-            let points = transformed(&cloud.points, &iso);
+            let points = transformed(cloud.points, &iso);
             Ok((
                 entry.index,
                 entry.timestamp_s,

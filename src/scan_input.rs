@@ -161,21 +161,18 @@ fn load_index(
 
 /// Adds a cloud's points to `set`, moved by `pose`. The cloud is taken: the first scan's
 /// points (a single cloud's, often millions) then go in without a copy.
-fn add_cloud(set: &mut ScanSet, mut cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
+fn add_cloud(set: &mut ScanSet, cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
     let sensor = pose * Point3::new(sensor_m[0], sensor_m[1], sensor_m[2]);
-    if *pose != Isometry3::identity() {
-        // In place: a moved copy would be fresh memory as large as the cloud.
-        cloud
-            .points
-            .par_iter_mut()
-            .for_each(|p| *p = moved(p, pose));
-    }
-    set.push_owned(cloud.points, sensor);
+    set.push_owned(transformed(cloud.points, pose), sensor);
 }
 
-/// The points moved by `pose` (`target_from_cloud`).
-pub fn transformed(points: &[[f32; 3]], pose: &Isometry3) -> Vec<[f32; 3]> {
-    points.iter().map(|p| moved(p, pose)).collect()
+/// The points moved by `pose` (`target_from_cloud`), in place and in parallel: a moved copy
+/// would be fresh memory as large as the cloud. The identity leaves them as they are.
+pub fn transformed(mut points: Vec<[f32; 3]>, pose: &Isometry3) -> Vec<[f32; 3]> {
+    if *pose != Isometry3::identity() {
+        points.par_iter_mut().for_each(|p| *p = moved(p, pose));
+    }
+    points
 }
 
 /// A point moved by `pose`, through `f64`.

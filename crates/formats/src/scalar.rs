@@ -260,22 +260,13 @@ pub(crate) fn encode_values(
     scalar: Scalar,
     big_endian: bool,
 ) {
+    fn wide<T: Copy + Into<f64>>(v: &[T]) -> impl Iterator<Item = f64> + '_ {
+        v.iter().map(|&x| x.into())
+    }
     match values {
-        ChannelValues::F64(v) => encode_column(out, stride, v.iter().copied(), scalar, big_endian),
-        ChannelValues::I32(v) => encode_column(
-            out,
-            stride,
-            v.iter().map(|&x| f64::from(x)),
-            scalar,
-            big_endian,
-        ),
-        ChannelValues::U8(v) => encode_column(
-            out,
-            stride,
-            v.iter().map(|&x| f64::from(x)),
-            scalar,
-            big_endian,
-        ),
+        ChannelValues::F64(v) => encode_column(out, stride, wide(v), scalar, big_endian),
+        ChannelValues::I32(v) => encode_column(out, stride, wide(v), scalar, big_endian),
+        ChannelValues::U8(v) => encode_column(out, stride, wide(v), scalar, big_endian),
     }
 }
 
