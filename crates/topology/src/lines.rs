@@ -21,6 +21,7 @@
 //! Everything is deterministic: the same input and configuration give the same output.
 
 use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -489,6 +490,9 @@ const AVAILABLE: u8 = 1;
 const VOTED: u8 = 2;
 const CONSUMED: u8 = 3;
 const INTERIOR: u8 = 4;
+/// Set on a border cell's state while the walk under way has collected it (and cleared when
+/// the walk ends), so that each cell is collected once.
+const COLLECTED: u8 = 0x80;
 
 /// A line found in the grid, in cell coordinates (cell `(i, j)` centred at `(i, j)`).
 #[derive(Debug, Clone, Copy)]
@@ -504,11 +508,8 @@ struct Hough {
     width: usize,
     height: usize,
     /// Per cell: `NOT_BORDER` (free), `INTERIOR` (occupied, not on a border), or a border cell
-    /// `AVAILABLE`, `VOTED` (and available), `CONSUMED`.
+    /// `AVAILABLE`, `VOTED` (and available), `CONSUMED`; with `COLLECTED` during a walk.
     state: Vec<u8>,
-    /// Per cell: the walk that last collected it.
-    stamp: Vec<u32>,
-    walk_id: u32,
     cos: Vec<f64>,
     sin: Vec<f64>,
     n_rho: usize,
@@ -566,11 +567,6 @@ impl Hough {
     /// leaves them in `hits`, sorted along the line.
     fn walk(&mut self, origin: Point2, dir: Vector2, s_seed: f64) {
         self.hits.clear();
-        self.walk_id = self.walk_id.wrapping_add(1);
-        if self.walk_id == 0 {
-            self.stamp.fill(0);
-            self.walk_id = 1;
-        }
         let normal = Vector2::new(-dir.y, dir.x);
         let limit = self.max_gap + dir.x.abs() + dir.y.abs() + 1.0;
         let (w, h) = (self.width as f64, self.height as f64);
@@ -593,7 +589,8 @@ impl Hough {
                     }
                     // In range: the signed conversion is the cheaper one.
                     let cell = cy as i64 as usize * self.width + cx as i64 as usize;
-                    if matches!(self.state[cell], NOT_BORDER | INTERIOR) {
+                    let state = self.state[cell];
+                    if matches!(state, NOT_BORDER | INTERIOR) {
                         continue;
                     }
                     let rel = Point2::new(cx, cy) - origin;
@@ -601,10 +598,10 @@ impl Hough {
                         continue;
                     }
                     any = true;
-                    if self.stamp[cell] == self.walk_id {
+                    if state & COLLECTED != 0 {
                         continue;
                     }
-                    self.stamp[cell] = self.walk_id;
+                    self.state[cell] = state | COLLECTED;
                     let along = rel.dot(&dir);
                     self.hits.push((cell, along));
                     if (along - last) * sign > 0.0 {
@@ -624,6 +621,9 @@ impl Hough {
                 }
                 s += sign * ALONG_STEP_CELLS;
             }
+        }
+        for &(cell, _) in &self.hits {
+            self.state[cell] &= !COLLECTED;
         }
         self.hits
             .sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
@@ -815,8 +815,6 @@ pub fn grid_segments(
         width,
         height,
         state,
-        stamp: vec![0; expected],
-        walk_id: 0,
         cos,
         sin,
         n_rho,
@@ -870,21 +868,19 @@ pub fn grid_segments(
 /// Joins segments within `max_angle_rad` of each other, the shorter's ends within
 /// `max_lateral_m` of the longer's line, overlapping or at most `max_gap_m` apart.
 fn merge_collinear(
-    mut segments: Vec<FittedSegment>,
+    segments: Vec<FittedSegment>,
     max_angle_rad: f64,
     max_lateral_m: f64,
     max_gap_m: f64,
 ) -> Vec<FittedSegment> {
     let cos_max = max_angle_rad.cos();
-    let join = |a: &FittedSegment, b: &FittedSegment| -> Option<FittedSegment> {
-        let (long, short) = if a.segment.length() >= b.segment.length() {
-            (a, b)
-        } else {
-            (b, a)
-        };
-        let d = long.segment.direction();
-        let length = long.segment.length();
-        if length < 1e-12 || d.dot(&short.segment.direction()).abs() < cos_max {
+    // Each segment with its length and direction, taken once: the pairs are tried many times.
+    let measured = |s: FittedSegment| (s, s.segment.length(), s.segment.direction());
+    let join = |a: &(FittedSegment, f64, Vector2),
+                b: &(FittedSegment, f64, Vector2)|
+     -> Option<FittedSegment> {
+        let ((long, length, d), (short, _, short_d)) = if a.1 >= b.1 { (a, b) } else { (b, a) };
+        if *length < 1e-12 || d.dot(short_d).abs() < cos_max {
             return None;
         }
         let normal = Vector2::new(-d.y, d.x);
@@ -894,7 +890,7 @@ fn merge_collinear(
             return None;
         }
         let (s0, s1) = {
-            let (u, v) = (ra.dot(&d), rb.dot(&d));
+            let (u, v) = (ra.dot(d), rb.dot(d));
             (u.min(v), u.max(v))
         };
         if (s0 - length).max(-s1) > max_gap_m {
@@ -906,7 +902,7 @@ fn merge_collinear(
         Some(FittedSegment {
             segment: Segment2::new(
                 long.segment.a + d * s0.min(0.0),
-                long.segment.a + d * s1.max(length),
+                long.segment.a + d * s1.max(*length),
             ),
             points,
             rms_m: if points > 0 {
@@ -916,6 +912,8 @@ fn merge_collinear(
             },
         })
     };
+    let mut segments: Vec<(FittedSegment, f64, Vector2)> =
+        segments.into_iter().map(measured).collect();
     loop {
         let mut changed = false;
         let mut i = 0;
@@ -923,7 +921,7 @@ fn merge_collinear(
             let mut j = i + 1;
             while j < segments.len() {
                 if let Some(joined) = join(&segments[i], &segments[j]) {
-                    segments[i] = joined;
+                    segments[i] = measured(joined);
                     segments.remove(j);
                     changed = true;
                     j = i + 1;
@@ -934,7 +932,7 @@ fn merge_collinear(
             i += 1;
         }
         if !changed {
-            return segments;
+            return segments.into_iter().map(|(s, _, _)| s).collect();
         }
     }
 }
@@ -979,19 +977,22 @@ pub fn corner_openings(
     config: &OpeningConfig,
 ) -> Vec<Opening> {
     let cos_across = 45f64.to_radians().cos();
-    let mut found: Vec<Opening> = Vec::new();
-    for (i, wall) in walls.iter().enumerate() {
-        let length = wall.length();
-        if length < 1e-9 || length > max_stub_m {
-            continue;
-        }
-        let d = wall.direction();
-        let normal = Vector2::new(-d.y, d.x);
-        for forward in [true, false] {
+    let measured = measured_walls(walls);
+    // Each end of each stub searched on its own, in parallel; the gaps are then taken in
+    // the order of the ends.
+    let gaps: Vec<Option<(Opening, bool)>> = (0..2 * walls.len())
+        .into_par_iter()
+        .map(|end_index| {
+            let (i, forward) = (end_index / 2, end_index % 2 == 0);
+            let (wall, (length, d)) = (&walls[i], measured[i]);
+            if length < 1e-9 || length > max_stub_m {
+                return None;
+            }
+            let normal = Vector2::new(-d.y, d.x);
             let (end, out) = if forward { (wall.b, d) } else { (wall.a, -d) };
             let mut nearest: Option<(f64, usize, Point2)> = None;
-            for (j, other) in walls.iter().enumerate() {
-                if j == i || other.length() < 1e-9 || d.dot(&other.direction()).abs() > cos_across {
+            for (j, (other, &(other_length, other_d))) in walls.iter().zip(&measured).enumerate() {
+                if j == i || other_length < 1e-9 || d.dot(&other_d).abs() > cos_across {
                     continue;
                 }
                 for p in [other.a, other.b] {
@@ -1008,23 +1009,29 @@ pub fn corner_openings(
                     }
                 }
             }
-            let Some((width, j, near)) = nearest else {
-                continue;
-            };
+            let (width, j, near) = nearest?;
             let segment = Segment2::new(end, near);
-            if crossed_by_another(&segment, walls, [i, j])
-                || found.iter().any(|o| o.walls == [i.min(j), i.max(j)])
-            {
-                continue;
-            }
-            found.push(Opening {
+            let opening = Opening {
                 segment,
                 width_m: width,
                 walls: [i.min(j), i.max(j)],
-            });
+            };
+            Some((opening, crossed_by_another(&segment, walls, [i, j])))
+        })
+        .collect();
+    let mut found: Vec<Opening> = Vec::new();
+    for (opening, crossed) in gaps.into_iter().flatten() {
+        if crossed || found.iter().any(|o| o.walls == opening.walls) {
+            continue;
         }
+        found.push(opening);
     }
     found
+}
+
+/// Each wall's length and unit direction.
+fn measured_walls(walls: &[Segment2]) -> Vec<(f64, Vector2)> {
+    walls.iter().map(|w| (w.length(), w.direction())).collect()
 }
 
 /// Door-wide gaps between collinear walls (for example `walls(..)` mapped to their segments).
@@ -1038,15 +1045,18 @@ pub fn corner_openings(
 /// a gap may also be a wall's shadow behind an obstacle: this function cannot tell.
 pub fn openings(walls: &[Segment2], config: &OpeningConfig) -> Vec<Opening> {
     let cos_max = config.max_angle_rad.cos();
-    let mut candidates: Vec<Opening> = Vec::new();
-    for (i, wall) in walls.iter().enumerate() {
-        let length = wall.length();
-        if length < 1e-9 {
-            continue;
-        }
-        let d = wall.direction();
-        let normal = Vector2::new(-d.y, d.x);
-        for forward in [true, false] {
+    let measured = measured_walls(walls);
+    // Each end of each wall searched on its own, in parallel; the gaps are then taken in the
+    // order of the ends.
+    let gaps: Vec<Option<(Opening, bool)>> = (0..2 * walls.len())
+        .into_par_iter()
+        .map(|end_index| {
+            let (i, forward) = (end_index / 2, end_index % 2 == 0);
+            let (wall, (length, d)) = (&walls[i], measured[i]);
+            if length < 1e-9 {
+                return None;
+            }
+            let normal = Vector2::new(-d.y, d.x);
             let end = if forward { wall.b } else { wall.a };
             // Distance beyond this end along the wall's line.
             let beyond = |p: &Point2| {
@@ -1054,9 +1064,8 @@ pub fn openings(walls: &[Segment2], config: &OpeningConfig) -> Vec<Opening> {
                 if forward { s - length } else { -s }
             };
             let mut nearest: Option<(f64, usize, Point2)> = None;
-            let mut covered = false;
-            for (j, other) in walls.iter().enumerate() {
-                if j == i || other.length() < 1e-9 || d.dot(&other.direction()).abs() < cos_max {
+            for (j, (other, &(other_length, other_d))) in walls.iter().zip(&measured).enumerate() {
+                if j == i || other_length < 1e-9 || d.dot(&other_d).abs() < cos_max {
                     continue;
                 }
                 let (ua, ub) = (beyond(&other.a), beyond(&other.b));
@@ -1069,40 +1078,37 @@ pub fn openings(walls: &[Segment2], config: &OpeningConfig) -> Vec<Opening> {
                     continue;
                 }
                 if near_u <= 0.0 {
-                    covered = true;
-                    break;
+                    // Another wall overlaps this end.
+                    return None;
                 }
                 if nearest.is_none_or(|(u, _, _)| near_u < u) {
                     nearest = Some((near_u, j, near));
                 }
             }
-            let Some((_, j, near)) = nearest else {
-                continue;
-            };
-            if covered {
-                continue;
-            }
+            let (_, j, near) = nearest?;
             let width = (near - end).norm();
             if width < config.min_width_m || width > config.max_width_m {
-                continue;
-            }
-            if candidates.iter().any(|c| c.walls == [i.min(j), i.max(j)]) {
-                continue;
+                return None;
             }
             let segment = if i < j {
                 Segment2::new(end, near)
             } else {
                 Segment2::new(near, end)
             };
-            if crossed_by_another(&segment, walls, [i, j]) {
-                continue;
-            }
-            candidates.push(Opening {
+            let opening = Opening {
                 segment,
                 width_m: width,
                 walls: [i.min(j), i.max(j)],
-            });
+            };
+            Some((opening, crossed_by_another(&segment, walls, [i, j])))
+        })
+        .collect();
+    let mut candidates: Vec<Opening> = Vec::new();
+    for (opening, crossed) in gaps.into_iter().flatten() {
+        if crossed || candidates.iter().any(|c| c.walls == opening.walls) {
+            continue;
         }
+        candidates.push(opening);
     }
     // Of openings on top of each other, keep the narrowest, in the order found.
     let mut by_width: Vec<usize> = (0..candidates.len()).collect();
