@@ -29,6 +29,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// Parameters of [`segment_rooms`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -524,155 +525,237 @@ fn row_bands(h: usize) -> Vec<std::ops::Range<usize>> {
 /// The watershed of the squared clearance `level` over 4-connected free cells, from the
 /// maxima down: the basin of every free cell, each basin's peak level, and the saddles
 /// between basins, highest first.
+///
+/// It is the flood that visits the free cells from the highest level down (ties in scan
+/// order), each cell joining the basin of its highest neighbour already visited (the first
+/// of them in the order of [`for_each_neighbour4`]), or starting a basin where it has none;
+/// two basins' saddle is the first cell visited that joins one of them beside the other.
+/// Which neighbours a cell's visit sees depends on the levels alone, so the flood runs in
+/// parallel: each cell's steepest ascent is found on its own, the ascents are followed up
+/// to their peaks, and the basins are numbered in the flood's order of their peaks.
+///
+/// Cells are numbered in 32 bits: the grid has fewer than `u32::MAX` cells.
 fn watershed(
     free: &[bool],
     level: &[u32],
     w: usize,
     h: usize,
 ) -> (Vec<u32>, Vec<u32>, Vec<Saddle>) {
-    // The flooding works on the grid framed by one blocked cell on each side, so that every
-    // free cell has its four neighbours at fixed offsets, with no test of the grid's edges.
-    let pw = w + 2;
-    let unframed = |p: usize| (p / pw - 1) * w + p % pw - 1;
-    // Counting sort of the free cells by level, highest first; ties in scan order. The
-    // counts by bands of rows in parallel.
-    let levels = free
-        .par_iter()
-        .zip(level)
-        .filter(|(f, _)| **f)
-        .map(|(_, &l)| l as usize + 1)
-        .max()
-        .unwrap_or(0);
-    // One count per level and parallel split (not per band: levels can be many).
-    let count: Vec<u32> = row_bands(h)
-        .into_par_iter()
-        .fold(
-            || vec![0u32; levels],
-            |mut c, rows| {
-                let cells = rows.start * w..rows.end * w;
-                for (&f, &l) in free[cells.clone()].iter().zip(&level[cells]) {
-                    if f {
-                        c[l as usize] += 1;
-                    }
-                }
-                c
-            },
-        )
-        .reduce(
-            || vec![0u32; levels],
-            |mut a, b| {
-                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
-                a
-            },
-        );
-    // The first slot of each level, highest level first.
-    let mut start = vec![0u32; levels];
-    let mut next = 0u32;
-    for l in (0..levels).rev() {
-        start[l] = next;
-        next += count[l];
-    }
-    let mut order = vec![0u32; next as usize];
-    // The slots are filled by two groups of levels side by side, the higher and the lower
-    // half of the cells (each group's slots are one stretch of `order`); each visits the
-    // cells in scan order, so ties stay in scan order.
-    // Levels `split..` are the higher group; `start[split - 1]` slots are theirs.
-    let slots_above = |split: usize| if split == 0 { next } else { start[split - 1] };
-    let split = (1..=levels)
-        .rev()
-        .find(|&l| slots_above(l) >= next / 2)
-        .unwrap_or(0);
-    let (high, low) = order.split_at_mut(slots_above(split) as usize);
-    let fill = |slots: &mut [u32], lo: usize, hi: usize| {
-        // Levels `lo..hi`; slots counted from the stretch's start.
-        let offset = start.get(hi.wrapping_sub(1)).copied().unwrap_or(0);
-        let mut slot: Vec<u32> = start[lo..hi].iter().map(|&s| s - offset).collect();
-        for r in 0..h {
-            for c in 0..w {
-                let i = r * w + c;
-                let l = level[i] as usize;
-                if free[i] && (lo..hi).contains(&l) {
-                    let k = &mut slot[l - lo];
-                    slots[*k as usize] = ((r + 1) * pw + c + 1) as u32;
-                    *k += 1;
-                }
+    // Whether the flood visits free cell `q` before cell `p`.
+    let before =
+        |q: usize, p: usize| free[q] && (level[q] > level[p] || (level[q] == level[p] && q < p));
+    // The neighbours visited before free cell `p`, in the order of `for_each_neighbour4`.
+    let visited_neighbours = |p: usize| {
+        let (c, r) = (p % w, p / w);
+        let mut found = [NONE; 4];
+        let mut count = 0;
+        for_each_neighbour4(c, r, w, h, |q| {
+            if before(q, p) {
+                found[count] = q as u32;
+                count += 1;
+            }
+        });
+        (found, count)
+    };
+    // Each free cell's steepest ascent: its first highest neighbour visited before it, or
+    // the cell itself at a peak; blocked cells `NONE`.
+    let ascent_at_edge = |p: usize| -> u32 {
+        let (found, count) = visited_neighbours(p);
+        let mut up = p as u32;
+        for &q in &found[..count] {
+            if up == p as u32 || level[q as usize] > level[up as usize] {
+                up = q;
             }
         }
+        up
     };
-    rayon::join(|| fill(high, split, levels), || fill(low, 0, split));
-    // Each cell's level and basin side by side: the flooding visits cells all over the
-    // grid, and a neighbour's two values then share a cache line. Blocked cells and the
-    // frame have no basin.
-    let mut cell: Vec<[u32; 2]> = (0..pw * (h + 2))
+    let ascent: Vec<AtomicU32> = (0..w * h)
         .into_par_iter()
-        .map(|p| {
-            let (r, c) = (p / pw, p % pw);
-            if r == 0 || r > h || c == 0 || c > w {
-                [0, NONE]
-            } else {
-                [level[(r - 1) * w + c - 1], NONE]
-            }
-        })
+        .map(|_| AtomicU32::new(NONE))
         .collect();
-
-    let mut peaks: Vec<u32> = Vec::new();
-    let mut first_meeting: HashMap<u64, Saddle, BuildHasherDefault<PairHasher>> =
-        HashMap::default();
-    for &p in &order {
-        let p = p as usize;
-        // The neighbour basin reached by steepest ascent, and every other one touched; the
-        // neighbours in the order of `for_each_neighbour4`.
-        let mut best: Option<(u32, u32)> = None;
-        let mut touched = [NONE; 4];
-        let mut touched_count = 0;
-        for q in [p - 1, p + 1, p - pw, p + pw] {
-            let [lvl, b] = cell[q];
-            if b == NONE {
+    ascent.par_chunks(w).enumerate().for_each(|(r, out)| {
+        let row = r * w;
+        let edge = |c: usize| {
+            if free[row + c] {
+                out[c].store(ascent_at_edge(row + c), Relaxed);
+            }
+        };
+        if r == 0 || r + 1 == h || w < 3 {
+            (0..w).for_each(edge);
+            return;
+        }
+        edge(0);
+        edge(w - 1);
+        // Inside the grid, without branches on the levels: the left and lower neighbours
+        // come first in scan order, so they are visited before the cell from its level on,
+        // the others from above it. Free cells have a level of at least 1.
+        let (below, here, above) = (
+            &level[row - w..row],
+            &level[row..row + w],
+            &level[row + w..row + 2 * w],
+        );
+        let (free_below, free_here, free_above) = (
+            &free[row - w..row],
+            &free[row..row + w],
+            &free[row + w..row + 2 * w],
+        );
+        for c in 1..w - 1 {
+            if !free_here[c] {
                 continue;
             }
-            if best.is_none_or(|(l, _)| lvl > l) {
-                best = Some((lvl, b));
+            let lp = here[c];
+            let (mut up, mut best) = (row + c, 0);
+            for (l, f, ties_before, q) in [
+                (here[c - 1], free_here[c - 1], true, row + c - 1),
+                (here[c + 1], free_here[c + 1], false, row + c + 1),
+                (below[c], free_below[c], true, row - w + c),
+                (above[c], free_above[c], false, row + w + c),
+            ] {
+                let visited = f & ((l > lp) | (ties_before & (l == lp)));
+                let take = visited & (l > best);
+                up = if take { q } else { up };
+                best = if take { l } else { best };
             }
-            if !touched[..touched_count].contains(&b) {
-                touched[touched_count] = b;
-                touched_count += 1;
-            }
+            out[c].store(up as u32, Relaxed);
         }
-        let lvl = cell[p][0];
-        match best {
-            None => {
-                cell[p][1] = peaks.len() as u32;
-                peaks.push(lvl);
+    });
+    // The ascents followed up to their peaks, every cell on the way set to its peak (writers
+    // race only to write the same peak); the peaks found on the way.
+    let mut peak_cells: Vec<u32> = row_bands(h)
+        .into_par_iter()
+        .fold(
+            || (Vec::new(), Vec::new()),
+            |(mut path, mut peaks): (Vec<u32>, Vec<u32>), rows| {
+                for p in rows.start * w..rows.end * w {
+                    let up = ascent[p].load(Relaxed);
+                    if up == NONE {
+                        continue;
+                    }
+                    if up == p as u32 {
+                        peaks.push(up);
+                        continue;
+                    }
+                    path.clear();
+                    let mut q = p as u32;
+                    let peak = loop {
+                        let up = ascent[q as usize].load(Relaxed);
+                        if up == q {
+                            break q;
+                        }
+                        path.push(q);
+                        q = up;
+                    };
+                    // The last cell on the way already ascends to the peak.
+                    for &x in &path[..path.len() - 1] {
+                        ascent[x as usize].store(peak, Relaxed);
+                    }
+                }
+                (path, peaks)
+            },
+        )
+        .map(|(_, peaks)| peaks)
+        .flatten_iter()
+        .collect();
+    // The peaks in the flood's order; a basin's number is its peak's place in it.
+    peak_cells.sort_unstable_by(|&a, &b| level[b as usize].cmp(&level[a as usize]).then(a.cmp(&b)));
+    let peaks: Vec<u32> = peak_cells.iter().map(|&p| level[p as usize]).collect();
+    // Peak cells in scan order with their basins, looked up by cells whose peak changed
+    // from the cell before (most cells share their row neighbour's).
+    let mut basin_at: Vec<(u32, u32)> = peak_cells
+        .iter()
+        .enumerate()
+        .map(|(b, &p)| (p, b as u32))
+        .collect();
+    basin_at.sort_unstable();
+    let mut basin_of = vec![NONE; w * h];
+    basin_of.par_chunks_mut(w).enumerate().for_each(|(r, row)| {
+        let (mut last_peak, mut last_basin) = (NONE, NONE);
+        for (c, b) in row.iter_mut().enumerate() {
+            let peak = ascent[r * w + c].load(Relaxed);
+            if peak == NONE {
+                continue;
             }
-            Some((_, b)) => {
-                cell[p][1] = b;
-                for &other in &touched[..touched_count] {
-                    if other != b {
-                        let (lo, hi) = (b.min(other), b.max(other));
-                        let key = u64::from(lo) << 32 | u64::from(hi);
-                        first_meeting.entry(key).or_insert(Saddle {
-                            a: lo,
-                            b: hi,
-                            level: lvl,
-                            cell: p,
-                        });
+            if peak != last_peak {
+                let k = basin_at.partition_point(|&(p, _)| p < peak);
+                (last_peak, last_basin) = (peak, basin_at[k].1);
+            }
+            *b = last_basin;
+        }
+    });
+    drop(ascent);
+    // Each pair of basins' first meeting: a cell of one beside a cell of the other visited
+    // before it; the first in the flood's order is the highest, then the first in scan order.
+    type Meetings = HashMap<u64, (u32, usize), BuildHasherDefault<PairHasher>>;
+    let earlier = |(level_a, cell_a): (u32, usize), (level_b, cell_b): (u32, usize)| {
+        level_a > level_b || (level_a == level_b && cell_a < cell_b)
+    };
+    let meet = |meetings: &mut Meetings, key: u64, at: (u32, usize)| {
+        meetings
+            .entry(key)
+            .and_modify(|m| {
+                if earlier(at, *m) {
+                    *m = at;
+                }
+            })
+            .or_insert(at);
+    };
+    // Two neighbours of different basins meet at the one visited later.
+    let meeting = |meetings: &mut Meetings, p: usize, q: usize| {
+        let (bp, bq) = (basin_of[p], basin_of[q]);
+        if bp == NONE || bq == NONE {
+            return;
+        }
+        let at = if before(q, p) { p } else { q };
+        meet(
+            meetings,
+            u64::from(bp.min(bq)) << 32 | u64::from(bp.max(bq)),
+            (level[at], at),
+        );
+    };
+    let meetings: Meetings = row_bands(h)
+        .into_par_iter()
+        .fold(Meetings::default, |mut meetings, rows| {
+            for r in rows {
+                let row = r * w;
+                let here = &basin_of[row..row + w];
+                for (c, pair) in here.windows(2).enumerate() {
+                    if pair[0] != pair[1] {
+                        meeting(&mut meetings, row + c, row + c + 1);
+                    }
+                }
+                if r + 1 < h {
+                    let above = &basin_of[row + w..row + 2 * w];
+                    for (c, (a, b)) in here.iter().zip(above).enumerate() {
+                        if a != b {
+                            meeting(&mut meetings, row + c, row + w + c);
+                        }
                     }
                 }
             }
-        }
-    }
-    let basin_of: Vec<u32> = (0..w * h)
-        .into_par_iter()
-        .map(|i| cell[(i / w + 1) * pw + i % w + 1][1])
-        .collect();
-    let mut saddles: Vec<Saddle> = first_meeting
-        .into_values()
-        .map(|s| Saddle {
-            cell: unframed(s.cell),
-            ..s
+            meetings
+        })
+        .reduce(Meetings::default, |mut a, b| {
+            for (key, at) in b {
+                meet(&mut a, key, at);
+            }
+            a
+        });
+    let mut saddles: Vec<Saddle> = meetings
+        .into_iter()
+        .map(|(key, (level, cell))| Saddle {
+            a: (key >> 32) as u32,
+            b: key as u32,
+            level,
+            cell,
         })
         .collect();
-    saddles.sort_by(|x, y| y.level.cmp(&x.level).then(x.cell.cmp(&y.cell)));
+    saddles.sort_unstable_by(|x, y| {
+        y.level
+            .cmp(&x.level)
+            .then(x.cell.cmp(&y.cell))
+            .then(x.a.cmp(&y.a))
+            .then(x.b.cmp(&y.b))
+    });
     (basin_of, peaks, saddles)
 }
 
@@ -1023,6 +1106,102 @@ mod tests {
             opening((1.0, 2.0), (2.0, 2.0)),
         ];
         assert_eq!(one_per_doorway(far).len(), 2);
+    }
+
+    /// A saddle as (level, cell, basin, basin).
+    type SaddleTuple = (u32, usize, u32, u32);
+
+    /// The watershed as the flood it is defined by: the free cells visited one by one from
+    /// the highest level down, ties in scan order.
+    fn sequential_flood(
+        free: &[bool],
+        level: &[u32],
+        w: usize,
+        h: usize,
+    ) -> (Vec<u32>, Vec<u32>, Vec<SaddleTuple>) {
+        let mut order: Vec<usize> = (0..w * h).filter(|&i| free[i]).collect();
+        order.sort_by(|&a, &b| level[b].cmp(&level[a]).then(a.cmp(&b)));
+        let mut basin = vec![NONE; w * h];
+        let mut peaks = Vec::new();
+        let mut first: HashMap<(u32, u32), (u32, usize)> = HashMap::new();
+        for p in order {
+            let mut best: Option<(u32, u32)> = None;
+            let mut touched = Vec::new();
+            for_each_neighbour4(p % w, p / w, w, h, |q| {
+                let b = basin[q];
+                if b == NONE {
+                    return;
+                }
+                if best.is_none_or(|(l, _)| level[q] > l) {
+                    best = Some((level[q], b));
+                }
+                if !touched.contains(&b) {
+                    touched.push(b);
+                }
+            });
+            match best {
+                None => {
+                    basin[p] = peaks.len() as u32;
+                    peaks.push(level[p]);
+                }
+                Some((_, b)) => {
+                    basin[p] = b;
+                    for o in touched.into_iter().filter(|&o| o != b) {
+                        first.entry((b.min(o), b.max(o))).or_insert((level[p], p));
+                    }
+                }
+            }
+        }
+        let mut saddles: Vec<SaddleTuple> = first
+            .into_iter()
+            .map(|((a, b), (l, cell))| (l, cell, a, b))
+            .collect();
+        saddles.sort_by(|x, y| y.0.cmp(&x.0).then((x.1, x.2, x.3).cmp(&(y.1, y.2, y.3))));
+        (basin, peaks, saddles)
+    }
+
+    #[test]
+    fn the_parallel_watershed_is_the_sequential_flood() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut below = |n: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % n as u64) as usize
+        };
+        for case in 0..60 {
+            let (w, h) = (1 + below(90), 1 + below(70));
+            let mut free = vec![true; w * h];
+            for _ in 0..below(12) {
+                let (c0, r0) = (below(w), below(h));
+                let (c1, r1) = (
+                    (c0 + 1 + below(w / 3 + 1)).min(w),
+                    (r0 + 1 + below(h / 3 + 1)).min(h),
+                );
+                for r in r0..r1 {
+                    free[r * w + c0..r * w + c1].fill(false);
+                }
+            }
+            for _ in 0..below(w * h / 20 + 1) {
+                free[below(w * h)] = false;
+            }
+            // Small caps give wide plateaus of equal levels, where ties decide.
+            let cap = if case % 3 == 0 {
+                2 + below(6) as u32
+            } else {
+                (w * w + h * h) as u32
+            };
+            let level = squared_distance_transform_capped(&free, w, h, cap);
+            let (basin_of, peaks, saddles) = watershed(&free, &level, w, h);
+            let (want_basins, want_peaks, want_saddles) = sequential_flood(&free, &level, w, h);
+            assert_eq!(basin_of, want_basins, "case {case}: {w} x {h}");
+            assert_eq!(peaks, want_peaks, "case {case}");
+            let saddles: Vec<SaddleTuple> = saddles
+                .iter()
+                .map(|s| (s.level, s.cell, s.a, s.b))
+                .collect();
+            assert_eq!(saddles, want_saddles, "case {case}");
+        }
     }
 
     /// A plan of 0.05 m cells: walls as occupied rectangles (metres) in a free box.
