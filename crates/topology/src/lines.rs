@@ -977,48 +977,71 @@ pub fn corner_openings(
     config: &OpeningConfig,
 ) -> Vec<Opening> {
     let cos_across = 45f64.to_radians().cos();
-    let measured = measured_walls(walls);
-    // Each end of each stub searched on its own, in parallel; the gaps are then taken in
-    // the order of the ends.
-    let gaps: Vec<Option<(Opening, bool)>> = (0..2 * walls.len())
-        .into_par_iter()
-        .map(|end_index| {
-            let (i, forward) = (end_index / 2, end_index % 2 == 0);
-            let (wall, (length, d)) = (&walls[i], measured[i]);
-            if length < 1e-9 || length > max_stub_m {
-                return None;
+    gaps_at_wall_ends(walls, |i, forward, measured| {
+        let (wall, (length, d)) = (&walls[i], measured[i]);
+        if length < 1e-9 || length > max_stub_m {
+            return None;
+        }
+        let normal = Vector2::new(-d.y, d.x);
+        let (end, out) = if forward { (wall.b, d) } else { (wall.a, -d) };
+        let mut nearest: Option<(f64, usize, Point2)> = None;
+        for (j, (other, &(other_length, other_d))) in walls.iter().zip(measured).enumerate() {
+            if j == i || other_length < 1e-9 || d.dot(&other_d).abs() > cos_across {
+                continue;
             }
-            let normal = Vector2::new(-d.y, d.x);
-            let (end, out) = if forward { (wall.b, d) } else { (wall.a, -d) };
-            let mut nearest: Option<(f64, usize, Point2)> = None;
-            for (j, (other, &(other_length, other_d))) in walls.iter().zip(&measured).enumerate() {
-                if j == i || other_length < 1e-9 || d.dot(&other_d).abs() > cos_across {
+            for p in [other.a, other.b] {
+                let v = p - end;
+                let along = v.dot(&out);
+                if along < config.min_width_m
+                    || along > config.max_width_m
+                    || v.dot(&normal).abs() > config.max_lateral_m
+                {
                     continue;
                 }
-                for p in [other.a, other.b] {
-                    let v = p - end;
-                    let along = v.dot(&out);
-                    if along < config.min_width_m
-                        || along > config.max_width_m
-                        || v.dot(&normal).abs() > config.max_lateral_m
-                    {
-                        continue;
-                    }
-                    if nearest.is_none_or(|(u, _, _)| along < u) {
-                        nearest = Some((along, j, p));
-                    }
+                if nearest.is_none_or(|(u, _, _)| along < u) {
+                    nearest = Some((along, j, p));
                 }
             }
-            let (width, j, near) = nearest?;
-            let segment = Segment2::new(end, near);
-            let opening = Opening {
-                segment,
-                width_m: width,
-                walls: [i.min(j), i.max(j)],
-            };
-            Some((opening, crossed_by_another(&segment, walls, [i, j])))
-        })
+        }
+        let (width, j, near) = nearest?;
+        Some(gap_between(walls, i, j, Segment2::new(end, near), width))
+    })
+}
+
+/// The gaps `gap` finds at each end of each wall (`i`, `forward` for its end `b`, with the
+/// walls' lengths and unit directions), searched on their own in parallel, then taken in
+/// the order of the ends: those no other wall crosses, the first of each pair of walls.
+fn gaps_at_wall_ends(
+    walls: &[Segment2],
+    gap: impl Fn(usize, bool, &[(f64, Vector2)]) -> Option<(Opening, bool)> + Sync,
+) -> Vec<Opening> {
+    let measured: Vec<(f64, Vector2)> = walls.iter().map(|w| (w.length(), w.direction())).collect();
+    let gaps: Vec<Option<(Opening, bool)>> = (0..2 * walls.len())
+        .into_par_iter()
+        .map(|end| gap(end / 2, end % 2 == 0, &measured))
         .collect();
+    uncrossed_first_per_pair(gaps)
+}
+
+/// The gap `segment` (`width_m` wide) between walls `i` and `j` as an opening, and whether
+/// another wall crosses it.
+fn gap_between(
+    walls: &[Segment2],
+    i: usize,
+    j: usize,
+    segment: Segment2,
+    width_m: f64,
+) -> (Opening, bool) {
+    let opening = Opening {
+        segment,
+        width_m,
+        walls: [i.min(j), i.max(j)],
+    };
+    (opening, crossed_by_another(&segment, walls, [i, j]))
+}
+
+/// Of the gaps, in order, those no other wall crosses, the first of each pair of walls.
+fn uncrossed_first_per_pair(gaps: Vec<Option<(Opening, bool)>>) -> Vec<Opening> {
     let mut found: Vec<Opening> = Vec::new();
     for (opening, crossed) in gaps.into_iter().flatten() {
         if crossed || found.iter().any(|o| o.walls == opening.walls) {
@@ -1027,11 +1050,6 @@ pub fn corner_openings(
         found.push(opening);
     }
     found
-}
-
-/// Each wall's length and unit direction.
-fn measured_walls(walls: &[Segment2]) -> Vec<(f64, Vector2)> {
-    walls.iter().map(|w| (w.length(), w.direction())).collect()
 }
 
 /// Door-wide gaps between collinear walls (for example `walls(..)` mapped to their segments).
@@ -1045,71 +1063,52 @@ fn measured_walls(walls: &[Segment2]) -> Vec<(f64, Vector2)> {
 /// a gap may also be a wall's shadow behind an obstacle: this function cannot tell.
 pub fn openings(walls: &[Segment2], config: &OpeningConfig) -> Vec<Opening> {
     let cos_max = config.max_angle_rad.cos();
-    let measured = measured_walls(walls);
-    // Each end of each wall searched on its own, in parallel; the gaps are then taken in the
-    // order of the ends.
-    let gaps: Vec<Option<(Opening, bool)>> = (0..2 * walls.len())
-        .into_par_iter()
-        .map(|end_index| {
-            let (i, forward) = (end_index / 2, end_index % 2 == 0);
-            let (wall, (length, d)) = (&walls[i], measured[i]);
-            if length < 1e-9 {
-                return None;
-            }
-            let normal = Vector2::new(-d.y, d.x);
-            let end = if forward { wall.b } else { wall.a };
-            // Distance beyond this end along the wall's line.
-            let beyond = |p: &Point2| {
-                let s = (p - wall.a).dot(&d);
-                if forward { s - length } else { -s }
-            };
-            let mut nearest: Option<(f64, usize, Point2)> = None;
-            for (j, (other, &(other_length, other_d))) in walls.iter().zip(&measured).enumerate() {
-                if j == i || other_length < 1e-9 || d.dot(&other_d).abs() < cos_max {
-                    continue;
-                }
-                let (ua, ub) = (beyond(&other.a), beyond(&other.b));
-                let (near, near_u, far_u) = if ua <= ub {
-                    (other.a, ua, ub)
-                } else {
-                    (other.b, ub, ua)
-                };
-                if far_u <= 0.0 || (near - wall.a).dot(&normal).abs() > config.max_lateral_m {
-                    continue;
-                }
-                if near_u <= 0.0 {
-                    // Another wall overlaps this end.
-                    return None;
-                }
-                if nearest.is_none_or(|(u, _, _)| near_u < u) {
-                    nearest = Some((near_u, j, near));
-                }
-            }
-            let (_, j, near) = nearest?;
-            let width = (near - end).norm();
-            if width < config.min_width_m || width > config.max_width_m {
-                return None;
-            }
-            let segment = if i < j {
-                Segment2::new(end, near)
-            } else {
-                Segment2::new(near, end)
-            };
-            let opening = Opening {
-                segment,
-                width_m: width,
-                walls: [i.min(j), i.max(j)],
-            };
-            Some((opening, crossed_by_another(&segment, walls, [i, j])))
-        })
-        .collect();
-    let mut candidates: Vec<Opening> = Vec::new();
-    for (opening, crossed) in gaps.into_iter().flatten() {
-        if crossed || candidates.iter().any(|c| c.walls == opening.walls) {
-            continue;
+    let candidates = gaps_at_wall_ends(walls, |i, forward, measured| {
+        let (wall, (length, d)) = (&walls[i], measured[i]);
+        if length < 1e-9 {
+            return None;
         }
-        candidates.push(opening);
-    }
+        let normal = Vector2::new(-d.y, d.x);
+        let end = if forward { wall.b } else { wall.a };
+        // Distance beyond this end along the wall's line.
+        let beyond = |p: &Point2| {
+            let s = (p - wall.a).dot(&d);
+            if forward { s - length } else { -s }
+        };
+        let mut nearest: Option<(f64, usize, Point2)> = None;
+        for (j, (other, &(other_length, other_d))) in walls.iter().zip(measured).enumerate() {
+            if j == i || other_length < 1e-9 || d.dot(&other_d).abs() < cos_max {
+                continue;
+            }
+            let (ua, ub) = (beyond(&other.a), beyond(&other.b));
+            let (near, near_u, far_u) = if ua <= ub {
+                (other.a, ua, ub)
+            } else {
+                (other.b, ub, ua)
+            };
+            if far_u <= 0.0 || (near - wall.a).dot(&normal).abs() > config.max_lateral_m {
+                continue;
+            }
+            if near_u <= 0.0 {
+                // Another wall overlaps this end.
+                return None;
+            }
+            if nearest.is_none_or(|(u, _, _)| near_u < u) {
+                nearest = Some((near_u, j, near));
+            }
+        }
+        let (_, j, near) = nearest?;
+        let width = (near - end).norm();
+        if width < config.min_width_m || width > config.max_width_m {
+            return None;
+        }
+        let segment = if i < j {
+            Segment2::new(end, near)
+        } else {
+            Segment2::new(near, end)
+        };
+        Some(gap_between(walls, i, j, segment, width))
+    });
     // Of openings on top of each other, keep the narrowest, in the order found.
     let mut by_width: Vec<usize> = (0..candidates.len()).collect();
     by_width.sort_by(|&a, &b| candidates[a].width_m.total_cmp(&candidates[b].width_m));
