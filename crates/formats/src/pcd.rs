@@ -1236,7 +1236,7 @@ mod tests {
         Ok(())
     }
 
-    use crate::test_strategies::{kind_strategy, value_for};
+    use crate::test_strategies::{kind_strategy, owned_cloud, value_for};
 
     prop_compose! {
         fn cloud_strategy()(
@@ -1331,20 +1331,10 @@ mod tests {
             .collect();
         let planes: Vec<i32> = (0..n).map(|i| (i % 13) as i32 - 1).collect();
         let shade: Vec<u8> = (0..n).map(|i| (i * 7 % 256) as u8).collect();
-        let mut cloud = PointCloud::from_points(points.clone());
-        cloud.set_channel(
-            "plane",
-            ScalarKind::I32,
-            planes.iter().map(|&p| f64::from(p)).collect(),
-        );
-        cloud.set_channel(
-            "shade",
-            ScalarKind::U8,
-            shade.iter().map(|&s| f64::from(s)).collect(),
-        );
         let view = CloudView::unorganized(&points)
             .with_channel("plane", ScalarKind::I32, ChannelValues::I32(&planes))
             .with_channel("shade", ScalarKind::U8, ChannelValues::U8(&shade));
+        let cloud = owned_cloud(&view);
         let dir = tempfile::tempdir()?;
         let (a, b) = (dir.path().join("a.pcd"), dir.path().join("b.pcd"));
         for enc in [

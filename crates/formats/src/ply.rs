@@ -895,7 +895,7 @@ mod tests {
         assert!(!path.exists());
     }
 
-    use crate::test_strategies::{kind_strategy, value_for};
+    use crate::test_strategies::{kind_strategy, owned_cloud, value_for};
 
     prop_compose! {
         fn cloud_strategy()(
@@ -978,22 +978,12 @@ mod tests {
             .map(|k| (0..n).map(|i| ((i * (k + 2)) % 256) as u8).collect())
             .collect();
         let ids: Vec<i32> = (0..n).map(|i| (i % 11) as i32 - 1).collect();
-        let mut cloud = PointCloud::from_points(points.clone());
         let mut view = CloudView::unorganized(&points);
         for (name, c) in ["red", "green", "blue"].into_iter().zip(&colours) {
-            cloud.set_channel(
-                name,
-                ScalarKind::U8,
-                c.iter().map(|&v| f64::from(v)).collect(),
-            );
             view = view.with_channel(name, ScalarKind::U8, ChannelValues::U8(c));
         }
-        cloud.set_channel(
-            "id",
-            ScalarKind::I32,
-            ids.iter().map(|&v| f64::from(v)).collect(),
-        );
         view = view.with_channel("id", ScalarKind::I32, ChannelValues::I32(&ids));
+        let cloud = owned_cloud(&view);
         let dir = tempfile::tempdir()?;
         let (a, b) = (dir.path().join("a.ply"), dir.path().join("b.ply"));
         for enc in [

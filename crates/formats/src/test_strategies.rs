@@ -1,6 +1,6 @@
-//! Property-test strategies shared by the cloud formats' round-trip tests.
+//! Property-test strategies and fixtures shared by the cloud formats' tests.
 
-use crate::ScalarKind;
+use crate::{CloudView, PointCloud, ScalarKind};
 use proptest::prelude::*;
 
 /// Any storage type a cloud channel can have.
@@ -29,4 +29,17 @@ pub fn value_for(kind: ScalarKind, raw: u64, f: f64) -> f64 {
         ScalarKind::F32 => f64::from(f as f32),
         ScalarKind::F64 => f,
     }
+}
+
+/// The owned cloud of what an unorganized `view` borrows, each channel widened to `f64` as a
+/// [`PointCloud`] keeps it: the writers must give both the same bytes.
+pub fn owned_cloud(view: &CloudView<'_>) -> PointCloud {
+    let mut cloud = PointCloud::from_points(view.points.to_vec());
+    for ch in &view.channels {
+        let values = (0..ch.values.len())
+            .filter_map(|i| ch.values.get(i))
+            .collect();
+        cloud.set_channel(ch.name, ch.kind, values);
+    }
+    cloud
 }
