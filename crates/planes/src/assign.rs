@@ -2,6 +2,7 @@
 //! neighbouring one, when it lies close enough to it; otherwise to none.
 
 use crate::cells::{CellGrid, CellKey};
+use crate::chunked;
 use crate::moments::Moments;
 use hybridmap_geometry::{Plane, Point3};
 use rayon::prelude::*;
@@ -215,31 +216,57 @@ pub fn reassign_to_nearer(
 /// The members of each plane: for labels `0..count`, the indices of the points carrying it,
 /// in point order.
 pub fn members(labels: &[i32], count: usize) -> Vec<Vec<u32>> {
-    let mut sizes = vec![0usize; count];
-    for &l in labels {
-        if l >= 0 && (l as usize) < count {
-            sizes[l as usize] += 1;
+    let of_chunk = |r: std::ops::Range<usize>| {
+        let mut sizes = vec![0usize; count];
+        for &l in &labels[r.clone()] {
+            if l >= 0 && (l as usize) < count {
+                sizes[l as usize] += 1;
+            }
         }
-    }
-    let mut out: Vec<Vec<u32>> = sizes.iter().map(|&n| Vec::with_capacity(n)).collect();
-    for (i, &l) in labels.iter().enumerate() {
-        if l >= 0 && (l as usize) < count {
-            out[l as usize].push(i as u32);
+        let mut out: Vec<Vec<u32>> = sizes.iter().map(|&n| Vec::with_capacity(n)).collect();
+        for (i, &l) in labels[r.clone()].iter().enumerate() {
+            if l >= 0 && (l as usize) < count {
+                out[l as usize].push((r.start + i) as u32);
+            }
         }
+        out
+    };
+    let mut parts = chunked::per_chunk(labels.len(), of_chunk);
+    if parts.len() == 1 {
+        return parts.pop().unwrap_or_default();
     }
-    out
+    // The chunks' lists of each label, one after the other.
+    (0..count)
+        .into_par_iter()
+        .map(|l| {
+            let mut all = Vec::with_capacity(parts.iter().map(|p| p[l].len()).sum());
+            for p in &parts {
+                all.extend_from_slice(&p[l]);
+            }
+            all
+        })
+        .collect()
 }
 
-/// The moments of the points `indices`.
+/// The moments of the points `indices`; a large set's are summed per chunk (see
+/// [`crate::chunked`]) and merged in order.
 pub fn moments_of(points: &[[f32; 3]], indices: &[u32]) -> Moments {
-    let reference = indices
-        .first()
-        .map_or(Point3::origin(), |&i| point(&points[i as usize]));
-    let mut m = Moments::new(reference);
-    for &i in indices {
-        m.add(&points[i as usize]);
+    let sum = |indices: &[u32]| {
+        let reference = indices
+            .first()
+            .map_or(Point3::origin(), |&i| point(&points[i as usize]));
+        let mut m = Moments::new(reference);
+        for &i in indices {
+            m.add(&points[i as usize]);
+        }
+        m
+    };
+    let parts = chunked::per_chunk(indices.len(), |r| sum(&indices[r]));
+    let mut all = parts[0];
+    for part in &parts[1..] {
+        all.merge(part);
     }
-    m
+    all
 }
 
 /// Signed distance of `p` from `plane` (inlined: the hot loops call it for every point).

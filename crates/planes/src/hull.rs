@@ -1,6 +1,7 @@
 //! The outline of a plane's points: their convex hull in the plane's own 2D coordinates,
 //! and its area.
 
+use crate::chunked;
 pub use hybridmap_geometry::convex_hull;
 use hybridmap_geometry::{Plane, Point2, Point3, Polygon2, Vector3};
 
@@ -45,44 +46,76 @@ impl PlaneBasis {
 /// `row_m` (in `y`): exact up to `row_m`, and linear in the number of points. Non-finite
 /// points are left out.
 pub fn convex_hull_of_rows(points: &[Point2], row_m: f64) -> Vec<Point2> {
-    convex_hull_of_row_extremes(points.iter().copied(), row_m)
+    convex_hull_of_kept_rows(points, |_| true, row_m)
 }
 
-/// [`convex_hull_of_rows`] of points that can be gone through twice (once for their
-/// extent, once for the rows' extremes) instead of gathered.
-fn convex_hull_of_row_extremes(
-    points: impl Iterator<Item = Point2> + Clone,
+/// [`convex_hull_of_rows`] of the points whose index `keep` holds for; a large set's rows
+/// are gone through in chunks in parallel (see [`crate::chunked`]).
+fn convex_hull_of_kept_rows(
+    points: &[Point2],
+    keep: impl Fn(usize) -> bool + Sync + Send,
     row_m: f64,
 ) -> Vec<Point2> {
-    let finite = |p: &Point2| p.x.is_finite() && p.y.is_finite();
-    let (lo, hi) = points
-        .clone()
-        .filter(finite)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.y), b.max(p.y))
-        });
+    let kept = |k: &usize| {
+        let p = &points[*k];
+        p.x.is_finite() && p.y.is_finite() && keep(*k)
+    };
+    let (lo, hi) = chunked::per_chunk(points.len(), |r| {
+        r.filter(kept)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), k| {
+                (a.min(points[k].y), b.max(points[k].y))
+            })
+    })
+    .into_iter()
+    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (l, h)| {
+        (a.min(l), b.max(h))
+    });
     let rows_needed = ((hi - lo) / row_m).ceil();
-    let mut extremes: Vec<Point2> = Vec::new();
-    if rows_needed.is_finite() && rows_needed < 2e5 {
-        let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; rows_needed as usize + 1];
-        for p in points.filter(finite) {
-            let row = &mut rows[((p.y - lo) / row_m) as usize];
-            match row {
-                Some((l, h)) => {
-                    if p.x < l.x {
-                        *l = p;
+    let extremes: Vec<Point2> = if rows_needed.is_finite() && rows_needed < 2e5 {
+        let row_count = rows_needed as usize + 1;
+        // Each row's leftmost and rightmost point, the first of equals kept: per chunk,
+        // then over the chunks in order, which picks what one pass over all would.
+        let mut parts = chunked::per_chunk(points.len(), |r| {
+            let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; row_count];
+            for k in r.filter(kept) {
+                let p = points[k];
+                let row = &mut rows[((p.y - lo) / row_m) as usize];
+                match row {
+                    Some((l, h)) => {
+                        if p.x < l.x {
+                            *l = p;
+                        }
+                        if p.x > h.x {
+                            *h = p;
+                        }
                     }
-                    if p.x > h.x {
-                        *h = p;
-                    }
+                    None => *row = Some((p, p)),
                 }
-                None => *row = Some((p, p)),
+            }
+            rows
+        })
+        .into_iter();
+        let mut rows = parts.next().unwrap_or_default();
+        for part in parts {
+            for (row, other) in rows.iter_mut().zip(part) {
+                match (row.as_mut(), other) {
+                    (Some((l, h)), Some((ol, oh))) => {
+                        if ol.x < l.x {
+                            *l = ol;
+                        }
+                        if oh.x > h.x {
+                            *h = oh;
+                        }
+                    }
+                    (None, other) => *row = other,
+                    (Some(_), None) => {}
+                }
             }
         }
-        extremes.extend(rows.iter().flatten().flat_map(|(l, h)| [*l, *h]));
+        rows.iter().flatten().flat_map(|(l, h)| [*l, *h]).collect()
     } else {
-        extremes = points.filter(finite).collect();
-    }
+        (0..points.len()).filter(kept).map(|k| points[k]).collect()
+    };
     convex_hull(&extremes)
 }
 
@@ -103,19 +136,33 @@ pub struct Hull {
 /// Edge of the cells that decide which points are isolated, metres.
 pub const ISOLATION_CELL_M: f64 = 0.1;
 
-/// The convex hull of points of a plane leaving out isolated points: those alone in their
-/// cell of [`ISOLATION_CELL_M`] with no point in the 8 cells around, so that a few stray
-/// points do not stretch the outline.
-pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3>) -> Hull {
-    let projected: Vec<Point2> = points.map(|p| basis.coords_of(&p)).collect();
-    let (mut lo, mut hi) = (
-        Point2::new(f64::INFINITY, f64::INFINITY),
-        Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+/// The convex hull of the points `members` of `points`, on a plane, leaving out isolated
+/// points: those alone in their cell of [`ISOLATION_CELL_M`] with no point in the 8 cells
+/// around, so that a few stray points do not stretch the outline.
+pub fn robust_plane_hull(basis: &PlaneBasis, points: &[[f32; 3]], members: &[u32]) -> Hull {
+    let projected: Vec<Point2> = chunked::map(members, |&i| {
+        let p = &points[i as usize];
+        basis.coords_of(&Point3::new(
+            f64::from(p[0]),
+            f64::from(p[1]),
+            f64::from(p[2]),
+        ))
+    });
+    let extent = |qs: &[Point2]| {
+        qs.iter().fold(
+            (
+                Point2::new(f64::INFINITY, f64::INFINITY),
+                Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+            ),
+            |(lo, hi), q| (lo.inf(q), hi.sup(q)),
+        )
+    };
+    let (lo, hi) = extent(
+        &chunked::per_chunk(projected.len(), |r| extent(&projected[r]))
+            .into_iter()
+            .flat_map(|(lo, hi)| [lo, hi])
+            .collect::<Vec<_>>(),
     );
-    for q in &projected {
-        lo = lo.inf(q);
-        hi = hi.sup(q);
-    }
     let (w, h) = (
         ((hi.x - lo.x) / ISOLATION_CELL_M).floor() + 1.0,
         ((hi.y - lo.y) / ISOLATION_CELL_M).floor() + 1.0,
@@ -126,14 +173,11 @@ pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3
     }
     let (w, h) = (w as usize, h as usize);
     // Each point's cell, found once for the counts and the test.
-    let cell_of: Vec<u32> = projected
-        .iter()
-        .map(|q| {
-            let x = ((q.x - lo.x) / ISOLATION_CELL_M) as usize;
-            let y = ((q.y - lo.y) / ISOLATION_CELL_M) as usize;
-            (y.min(h - 1) * w + x.min(w - 1)) as u32
-        })
-        .collect();
+    let cell_of: Vec<u32> = chunked::map(&projected, |q| {
+        let x = ((q.x - lo.x) / ISOLATION_CELL_M) as usize;
+        let y = ((q.y - lo.y) / ISOLATION_CELL_M) as usize;
+        (y.min(h - 1) * w + x.min(w - 1)) as u32
+    });
     let mut count = vec![0u32; w * h];
     for &c in &cell_of {
         count[c as usize] = count[c as usize].saturating_add(1);
@@ -148,12 +192,10 @@ pub fn robust_plane_hull(basis: &PlaneBasis, points: impl Iterator<Item = Point3
         let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
         (y0..=y1).all(|yy| (x0..=x1).all(|xx| (xx, yy) == (x, y) || count[yy * w + xx] == 0))
     };
-    let kept = projected
-        .iter()
-        .zip(&cell_of)
-        .filter(|&(_, &c)| !isolated(c))
-        .map(|(q, _)| *q);
-    hull_of(basis, convex_hull_of_row_extremes(kept, HULL_ROW_M))
+    hull_of(
+        basis,
+        convex_hull_of_kept_rows(&projected, |k| !isolated(cell_of[k]), HULL_ROW_M),
+    )
 }
 
 /// The hull with the counter-clockwise in-plane vertices `vertices_2d`.

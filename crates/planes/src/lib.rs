@@ -23,6 +23,7 @@ mod barriers;
 mod beam_index;
 mod cell_fit;
 mod cells;
+mod chunked;
 mod classify;
 mod config;
 pub mod evaluate;

@@ -1,7 +1,8 @@
 //! What the pipeline returns: the planes with their labels and outlines, every point's
 //! plane, the up direction and the room outline.
 
-use crate::assign::{moments_of, point};
+use crate::assign::moments_of;
+use crate::chunked;
 use crate::classify::{PlaneFacts, PlaneLabel};
 use crate::hull::{PlaneBasis, robust_plane_hull};
 use crate::input::ScanSet;
@@ -136,24 +137,27 @@ pub fn describe(set: &ScanSet, surfaces: &[Vec<u32>]) -> Vec<Option<PlaneGeometr
         .map(|members| {
             let fit = moments_of(&set.points, members).fit()?;
             let mut plane = fit.plane;
-            // Which side the sensors were on, counted over the points.
-            let mut side = 0.0;
-            for &i in members {
-                let scan = ends.partition_point(|&e| e <= i as usize);
-                if let Some(s) = set.scans.get(scan) {
-                    side += plane.signed_distance(&s.sensor_m).signum();
+            // Which side the sensors were on, counted over the points (a count: the same
+            // in any order).
+            let side: f64 = chunked::per_chunk(members.len(), |r| {
+                let mut side = 0.0;
+                for &i in &members[r] {
+                    let scan = ends.partition_point(|&e| e <= i as usize);
+                    if let Some(s) = set.scans.get(scan) {
+                        side += plane.signed_distance(&s.sensor_m).signum();
+                    }
                 }
-            }
+                side
+            })
+            .into_iter()
+            .sum();
             if side < 0.0 {
                 plane = Plane {
                     normal: -plane.normal,
                     d: -plane.d,
                 };
             }
-            let hull = robust_plane_hull(
-                &PlaneBasis::new(plane),
-                members.iter().map(|&i| point(&set.points[i as usize])),
-            );
+            let hull = robust_plane_hull(&PlaneBasis::new(plane), &set.points, members);
             Some(PlaneGeometry {
                 plane,
                 centroid: fit.centroid,

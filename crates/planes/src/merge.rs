@@ -13,6 +13,7 @@
 use crate::assign::{distance, moments_of, point};
 use crate::barriers::{crosses, mark_barriers};
 use crate::beam_index::BeamIndex;
+use crate::chunked;
 use crate::config::PlanesConfig;
 use crate::hull::{HULL_ROW_M, Hull, PlaneBasis, convex_hull_of_rows, hull_of};
 use crate::input::{Aabb, ScanSet};
@@ -49,10 +50,8 @@ impl RegionInfo {
         let fit = moments.fit()?;
         let basis = PlaneBasis::new(fit.plane);
         // Projected once, for the hull and the footprint.
-        let projected: Vec<Point2> = members
-            .iter()
-            .map(|&i| basis.coords_of(&point(&points[i as usize])))
-            .collect();
+        let projected: Vec<Point2> =
+            chunked::map(&members, |&i| basis.coords_of(&point(&points[i as usize])));
         let hull = hull_of(&basis, convex_hull_of_rows(&projected, HULL_ROW_M));
         let footprint = footprint_cells(&projected)
             .into_iter()
@@ -77,15 +76,21 @@ const FOOTPRINT_BOX_MAX: i64 = 1 << 22;
 /// The distinct cells of [`FOOTPRINT_CELL_M`] holding the in-plane points `projected`
 /// (finite ones), in raster order of their box.
 fn footprint_cells(projected: &[Point2]) -> Vec<(i64, i64)> {
-    let mut cells: Vec<(i64, i64)> = projected
-        .iter()
-        .filter(|q| q.x.is_finite() && q.y.is_finite())
-        .map(|q| {
-            let c = q / FOOTPRINT_CELL_M;
-            (c.x.floor() as i64, c.y.floor() as i64)
-        })
-        .collect();
-    // Neighbouring points of a scan line mostly share a cell: drop those runs first.
+    // Neighbouring points of a scan line mostly share a cell: those runs are dropped first
+    // (per chunk, then where chunks meet).
+    let mut cells: Vec<(i64, i64)> = chunked::per_chunk(projected.len(), |r| {
+        let mut cells: Vec<(i64, i64)> = projected[r]
+            .iter()
+            .filter(|q| q.x.is_finite() && q.y.is_finite())
+            .map(|q| {
+                let c = q / FOOTPRINT_CELL_M;
+                (c.x.floor() as i64, c.y.floor() as i64)
+            })
+            .collect();
+        cells.dedup();
+        cells
+    })
+    .concat();
     cells.dedup();
     let Some(&first) = cells.first() else {
         return cells;
@@ -178,7 +183,7 @@ pub fn merge_coplanar(
             }
         }
     }
-    for (k, s) in surfaces.iter_mut().enumerate() {
+    surfaces.par_iter_mut().enumerate().for_each(|(k, s)| {
         let adopted = std::mem::take(&mut s.adopted);
         s.members.extend(
             adopted
@@ -186,8 +191,12 @@ pub fn merge_coplanar(
                 .filter(|&(i, _)| claim[i as usize].1 == k as u32)
                 .map(|(i, _)| i),
         );
-        s.members.sort_unstable();
-    }
+        if chunked::is_large(s.members.len()) {
+            s.members.par_sort_unstable();
+        } else {
+            s.members.sort_unstable();
+        }
+    });
     surfaces.into_iter().map(|s| s.members).collect()
 }
 
