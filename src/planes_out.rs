@@ -17,6 +17,7 @@ use hybridmap_formats::{
     ChannelValues, CloudView, FormatError, ScalarKind, write_atomically, write_bytes_atomically,
 };
 use hybridmap_planes::{PlaneLabel, PlaneMap, ScanSet};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -199,11 +200,12 @@ pub fn write_outputs(out: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), Pl
     }
     std::fs::create_dir(&staging).map_err(io(&staging))?;
     let written = write_all(&staging, set, map).and_then(|()| {
-        for name in OUTPUT_FILES {
+        // Side by side: a rename replacing a previous output frees its blocks, about a
+        // millisecond for a cloud's file.
+        OUTPUT_FILES.par_iter().try_for_each(|name| {
             let (from, to) = (staging.join(name), out.join(name));
-            std::fs::rename(&from, &to).map_err(io(&to))?;
-        }
-        Ok(())
+            std::fs::rename(&from, &to).map_err(io(&to))
+        })
     });
     let _ = std::fs::remove_dir_all(&staging);
     written

@@ -30,6 +30,7 @@ use crate::{
 };
 use hybridmap_geometry::Isometry3;
 use hybridmap_geometry::nalgebra::{Quaternion, Translation3, UnitQuaternion};
+use rayon::prelude::*;
 use std::borrow::Cow;
 use std::io::{self, Write};
 use std::path::Path;
@@ -544,8 +545,12 @@ fn read_u32(data: &[u8], at: usize) -> Option<u32> {
         .map(|b| u32::from_le_bytes(*b))
 }
 
+/// Points decoded by one task of [`decode_binary`].
+const DECODE_CHUNK: usize = 1 << 15;
+
 /// Decodes `n` points from binary data: point-interleaved, or field-major (`field_major`).
-/// The caller checked `data.len() >= n * point_size`.
+/// The caller checked `data.len() >= n * point_size`. Each field is decoded in chunks of
+/// [`DECODE_CHUNK`] points in parallel.
 fn decode_binary(
     data: &[u8],
     n: usize,
@@ -566,33 +571,46 @@ fn decode_binary(
         } else {
             (slot.point_offset, layout.point_size)
         };
-        let column = data.get(start..).unwrap_or(&[]);
+        // The bytes of chunk `k`'s first value of this field.
+        let column = |k: usize| data.get(start + k * DECODE_CHUNK * stride..).unwrap_or(&[]);
         match slot.target {
             Target::Coord(c) => {
-                let points = &mut cloud.points;
-                if slot.scalar == Scalar::F32 && !field_major {
-                    // Fast path for the common layout: f32 coordinates.
-                    for (p, chunk) in points.iter_mut().zip(column.chunks(stride)) {
-                        if let Some(b) = chunk.first_chunk::<4>() {
-                            p[c] = f32::from_le_bytes(*b);
-                        }
-                    }
-                } else {
-                    decode_column(column, stride, n, slot.scalar, false, |i, v| {
-                        if let Some(p) = points.get_mut(i) {
-                            p[c] = v as f32;
+                cloud
+                    .points
+                    .par_chunks_mut(DECODE_CHUNK)
+                    .enumerate()
+                    .for_each(|(k, points)| {
+                        let column = column(k);
+                        if slot.scalar == Scalar::F32 {
+                            // Fast path for the common layout: f32 coordinates.
+                            for (p, chunk) in points.iter_mut().zip(column.chunks(stride)) {
+                                if let Some(b) = chunk.first_chunk::<4>() {
+                                    p[c] = f32::from_le_bytes(*b);
+                                }
+                            }
+                        } else {
+                            let count = points.len();
+                            decode_column(column, stride, count, slot.scalar, false, |i, v| {
+                                if let Some(p) = points.get_mut(i) {
+                                    p[c] = v as f32;
+                                }
+                            });
                         }
                     });
-                }
             }
             Target::Channel(k) => {
                 if let Some(ch) = cloud.channels.get_mut(k) {
-                    let values = &mut ch.values;
-                    decode_column(column, stride, n, slot.scalar, false, |i, v| {
-                        if let Some(x) = values.get_mut(i) {
-                            *x = v;
-                        }
-                    });
+                    ch.values
+                        .par_chunks_mut(DECODE_CHUNK)
+                        .enumerate()
+                        .for_each(|(k, values)| {
+                            let count = values.len();
+                            decode_column(column(k), stride, count, slot.scalar, false, |i, v| {
+                                if let Some(x) = values.get_mut(i) {
+                                    *x = v;
+                                }
+                            });
+                        });
                 }
             }
             Target::Skip => {}
@@ -1304,8 +1322,9 @@ mod tests {
     #[test]
     fn binary_clouds_of_several_write_blocks_round_trip() -> Result<(), Box<dyn std::error::Error>>
     {
-        // Three blocks of the writer and a part of a fourth.
+        // Three blocks of the writer and a part of a fourth; decoded in several chunks.
         let n = 3 * WRITE_BUFFER_BYTES / 16 + 123;
+        assert!(n > DECODE_CHUNK + 1);
         let points = (0..n)
             .map(|i| [i as f32, -0.5 * i as f32, (i % 7) as f32])
             .collect();
@@ -1317,8 +1336,10 @@ mod tests {
         );
         let dir = tempfile::tempdir()?;
         let path = dir.path().join("blocks.pcd");
-        write_pcd(&path, &cloud, PcdEncoding::Binary)?;
-        assert!(same(&cloud, &read_pcd(&path)?));
+        for encoding in [PcdEncoding::Binary, PcdEncoding::BinaryCompressed] {
+            write_pcd(&path, &cloud, encoding)?;
+            assert!(same(&cloud, &read_pcd(&path)?), "{encoding:?}");
+        }
         Ok(())
     }
 
