@@ -18,6 +18,7 @@ mod scalar;
 #[cfg(test)]
 mod test_strategies;
 pub mod tum;
+mod whole_file;
 pub mod xyz;
 
 pub use atomic::{write_atomically, write_bytes_atomically};

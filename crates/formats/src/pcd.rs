@@ -48,7 +48,7 @@ pub enum PcdEncoding {
 
 /// Reads a PCD file (see the [module documentation](self)).
 pub fn read_pcd(path: &Path) -> Result<PointCloud, FormatError> {
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
+    let bytes = crate::whole_file::read_whole(path).map_err(|e| FormatError::io(path, e))?;
     parse_pcd(&bytes, path)
 }
 

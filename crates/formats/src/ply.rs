@@ -40,7 +40,7 @@ pub enum PlyEncoding {
 
 /// Reads a PLY file (see the [module documentation](self)).
 pub fn read_ply(path: &Path) -> Result<PointCloud, FormatError> {
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, e))?;
+    let bytes = crate::whole_file::read_whole(path).map_err(|e| FormatError::io(path, e))?;
     parse_ply(&bytes, path)
 }
 
