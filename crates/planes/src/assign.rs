@@ -12,8 +12,9 @@ pub const NO_PLANE: i32 = -1;
 
 /// Assigns the grid's points to the planes `planes`: `cell_planes[c]` lists the planes that
 /// own cell `c`. A point goes to the nearest plane of its cell within `max_distance_m`, else
-/// to the nearest plane of the 26 cells around it within that distance. Writes `labels[point] = first_label + plane`; other points
-/// are untouched.
+/// to the nearest plane of the 26 cells around it within that distance. Writes
+/// `labels[point] = first_label + plane` (`first_label` at least 0); other points are
+/// untouched.
 pub fn assign_points(
     points: &[[f32; 3]],
     grid: &CellGrid,
@@ -23,43 +24,50 @@ pub fn assign_points(
     first_label: i32,
     labels: &mut [i32],
 ) {
-    let per_cell: Vec<Vec<(u32, i32)>> = (0..grid.cells.len())
-        .into_par_iter()
-        .map(|c| {
-            let own = &cell_planes[c];
-            let mut candidates: Vec<u32> = Vec::new();
-            for nb in grid.neighbours(c) {
-                candidates.extend_from_slice(&cell_planes[nb]);
+    // Each cell's points are a run of `grid.order`: their planes are found cell by cell in
+    // parallel, into the runs of one array in that order, and then written to the points.
+    let mut found = vec![NO_PLANE; grid.order.len()];
+    let mut runs: Vec<&mut [i32]> = Vec::with_capacity(grid.cells.len());
+    let mut rest = &mut found[..];
+    for cell in &grid.cells {
+        let (run, tail) = rest.split_at_mut((cell.end - cell.start) as usize);
+        runs.push(run);
+        rest = tail;
+    }
+    runs.into_par_iter().enumerate().for_each(|(c, run)| {
+        let own = &cell_planes[c];
+        let mut candidates: Vec<u32> = Vec::new();
+        for nb in grid.neighbours(c) {
+            candidates.extend_from_slice(&cell_planes[nb]);
+        }
+        if candidates.is_empty() && own.is_empty() {
+            return;
+        }
+        candidates.sort_unstable();
+        candidates.dedup();
+        for (label, &i) in run.iter_mut().zip(grid.points_of(c)) {
+            let p = point(&points[i as usize]);
+            // The cell's own plane first: a point on it stays, even where a plane of the
+            // next cell passes close by (a table top cutting a chair's back).
+            let nearest = |ks: &[u32]| {
+                let mut best: Option<(f64, u32)> = None;
+                for &k in ks {
+                    let d = distance(&planes[k as usize], &p).abs();
+                    if d < max_distance_m && best.is_none_or(|(bd, _)| d < bd) {
+                        best = Some((d, k));
+                    }
+                }
+                best
+            };
+            if let Some((_, k)) = nearest(own).or_else(|| nearest(&candidates)) {
+                *label = first_label + k as i32;
             }
-            if candidates.is_empty() && own.is_empty() {
-                return Vec::new();
-            }
-            candidates.sort_unstable();
-            candidates.dedup();
-            grid.points_of(c)
-                .iter()
-                .filter_map(|&i| {
-                    let p = point(&points[i as usize]);
-                    // The cell's own plane first: a point on it stays, even where a plane of
-                    // the next cell passes close by (a table top cutting a chair's back).
-                    let nearest = |ks: &[u32]| {
-                        let mut best: Option<(f64, u32)> = None;
-                        for &k in ks {
-                            let d = distance(&planes[k as usize], &p).abs();
-                            if d < max_distance_m && best.is_none_or(|(bd, _)| d < bd) {
-                                best = Some((d, k));
-                            }
-                        }
-                        best
-                    };
-                    let best = nearest(own).or_else(|| nearest(&candidates));
-                    best.map(|(_, k)| (i, first_label + k as i32))
-                })
-                .collect()
-        })
-        .collect();
-    for (i, k) in per_cell.into_iter().flatten() {
-        labels[i as usize] = k;
+        }
+    });
+    for (&i, &label) in grid.order.iter().zip(&found) {
+        if label != NO_PLANE {
+            labels[i as usize] = label;
+        }
     }
 }
 
