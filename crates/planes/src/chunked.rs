@@ -44,7 +44,7 @@ pub fn per_chunk<U: Send>(n: usize, f: impl Fn(Range<usize>) -> U + Sync + Send)
     if chunks.len() == 1 {
         chunks.into_iter().map(f).collect()
     } else {
-        chunks.into_par_iter().map(f).collect()
+        chunks.into_par_iter().with_max_len(1).map(f).collect()
     }
 }
 

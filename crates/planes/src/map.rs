@@ -134,6 +134,7 @@ pub fn describe(set: &ScanSet, surfaces: &[Vec<u32>]) -> Vec<Option<PlaneGeometr
     let ends: Vec<usize> = set.scans.iter().map(|s| s.points_end).collect();
     surfaces
         .par_iter()
+        .with_max_len(1)
         .map(|members| {
             let fit = moments_of(&set.points, members).fit()?;
             let mut plane = fit.plane;

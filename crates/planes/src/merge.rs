@@ -125,6 +125,7 @@ pub fn beam_indices(set: &ScanSet) -> Vec<BeamIndex> {
         .map(|(scan, range)| (scan.sensor_m, range))
         .collect::<Vec<_>>()
         .into_par_iter()
+        .with_max_len(1)
         .map(|(sensor, range)| BeamIndex::new(&set.points, range, sensor))
         .collect()
 }
@@ -168,8 +169,10 @@ pub fn merge_coplanar(
         region_of: &region_of,
         cfg,
     };
+    // One task per group: their sizes differ by orders of magnitude.
     let split: Vec<Vec<Surface>> = (0..groups.len())
         .into_par_iter()
+        .with_max_len(1)
         .map(|g| context.surfaces_of_group(g))
         .collect();
     let mut surfaces: Vec<Surface> = split.into_iter().flatten().collect();
@@ -183,20 +186,24 @@ pub fn merge_coplanar(
             }
         }
     }
-    surfaces.par_iter_mut().enumerate().for_each(|(k, s)| {
-        let adopted = std::mem::take(&mut s.adopted);
-        s.members.extend(
-            adopted
-                .into_iter()
-                .filter(|&(i, _)| claim[i as usize].1 == k as u32)
-                .map(|(i, _)| i),
-        );
-        if chunked::is_large(s.members.len()) {
-            s.members.par_sort_unstable();
-        } else {
-            s.members.sort_unstable();
-        }
-    });
+    surfaces
+        .par_iter_mut()
+        .with_max_len(1)
+        .enumerate()
+        .for_each(|(k, s)| {
+            let adopted = std::mem::take(&mut s.adopted);
+            s.members.extend(
+                adopted
+                    .into_iter()
+                    .filter(|&(i, _)| claim[i as usize].1 == k as u32)
+                    .map(|(i, _)| i),
+            );
+            if chunked::is_large(s.members.len()) {
+                s.members.par_sort_unstable();
+            } else {
+                s.members.sort_unstable();
+            }
+        });
     surfaces.into_iter().map(|s| s.members).collect()
 }
 

@@ -178,8 +178,10 @@ fn surfaces(
     stats: &mut Stats,
     watch: &mut Watch,
 ) -> Vec<Vec<u32>> {
+    // One task per region: the floor's holds a third of the points, most hold a few hundred.
     let regions: Vec<RegionInfo> = members(labels, *count)
         .into_par_iter()
+        .with_max_len(1)
         .filter_map(|m| RegionInfo::new(&set.points, m))
         .collect();
     watch.lap(stats, "regions' fits and hulls");
@@ -302,6 +304,7 @@ fn scan_boxes(set: &ScanSet) -> Vec<Aabb> {
     let ranges: Vec<_> = set.ranges().map(|(s, r)| (s.sensor_m, r)).collect();
     ranges
         .into_par_iter()
+        .with_max_len(1)
         .map(|(sensor, range)| {
             let mut b = Aabb::empty();
             b.add(&sensor);

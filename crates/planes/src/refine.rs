@@ -77,38 +77,45 @@ fn tolerance(noise: Noise, cos: f64) -> f64 {
 /// Refits each surface to its points within the noise of the plane, then removes the
 /// points lying farther off it than their beams' noise.
 pub fn refine_surfaces(set: &ScanSet, surfaces: &mut [Vec<u32>]) {
+    // One task per surface, so that the small ones go to whichever thread is free.
     let fits: Vec<Option<Plane>> = surfaces
         .par_iter()
+        .with_max_len(1)
         .map(|m| moments_of(&set.points, m).fit().map(|f| f.plane))
         .collect();
     let first: Vec<Option<Vec<(f64, f64)>>> = surfaces
         .par_iter()
+        .with_max_len(1)
         .zip(&fits)
         .map(|(m, f)| f.as_ref().map(|f| residuals(set, m, f)))
         .collect();
     let Some(sigma) = noise(&first, surfaces) else {
         return;
     };
-    surfaces.par_iter_mut().zip(first).for_each(|(members, r)| {
-        let Some(r) = r else { return };
-        // Refit to the points within the noise, then keep those within it of the new plane.
-        let core: Vec<u32> = members
-            .iter()
-            .zip(&r)
-            .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
-            .map(|(&i, _)| i)
-            .collect();
-        let Some(fit) = moments_of(&set.points, &core).fit() else {
-            return;
-        };
-        let r = residuals(set, members, &fit.plane);
-        *members = members
-            .iter()
-            .zip(&r)
-            .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
-            .map(|(&i, _)| i)
-            .collect();
-    });
+    surfaces
+        .par_iter_mut()
+        .with_max_len(1)
+        .zip(first)
+        .for_each(|(members, r)| {
+            let Some(r) = r else { return };
+            // Refit to the points within the noise, then keep those within it of the new plane.
+            let core: Vec<u32> = members
+                .iter()
+                .zip(&r)
+                .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
+                .map(|(&i, _)| i)
+                .collect();
+            let Some(fit) = moments_of(&set.points, &core).fit() else {
+                return;
+            };
+            let r = residuals(set, members, &fit.plane);
+            *members = members
+                .iter()
+                .zip(&r)
+                .filter(|(_, (d, c))| d.abs() <= tolerance(sigma, *c))
+                .map(|(&i, _)| i)
+                .collect();
+        });
 }
 
 /// The noise from the points in front of large planes, which only noise puts there. If
