@@ -8,6 +8,8 @@ use rayon::prelude::*;
 const BIN_RAD: f64 = std::f64::consts::PI / 90.0;
 const AZIMUTH_BINS: usize = 180;
 const ELEVATION_BINS: usize = 90;
+/// Points binned by one task.
+const BIN_CHUNK: usize = 1 << 14;
 
 /// One scan's points sorted into direction bins around its sensor.
 #[derive(Debug, Clone)]
@@ -20,42 +22,46 @@ pub struct BeamIndex {
     start: Vec<u32>,
 }
 
-/// The bin of direction `d` (elevation major), `None` for a zero or NaN direction. In
+/// The bin of direction `d` (elevation major), [`NO_BIN`] for a zero or NaN direction. In
 /// single precision, with a polynomial arctangent: its error of 1e-5 rad is far inside the
-/// bin of slack every query allows.
-fn bin_of(d: [f32; 3]) -> Option<u32> {
+/// bin of slack every query allows. Without branches, so that a loop over points runs in
+/// vector registers.
+fn bin_of(d: [f32; 3]) -> u32 {
     let horizontal = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    // Also false for NaN.
-    if horizontal.is_nan() || d[2].is_nan() || horizontal + d[2].abs() <= 1e-9 {
-        return None;
-    }
+    // Also true for NaN.
+    let none = !(horizontal + d[2].abs() > 1e-9);
     let el = fast_atan2(d[2], horizontal) + std::f32::consts::FRAC_PI_2;
     let az = fast_atan2(d[1], d[0]) + std::f32::consts::PI;
     let bin = BIN_RAD as f32;
-    let e = ((el / bin) as usize).min(ELEVATION_BINS - 1);
-    let a = ((az / bin) as usize).min(AZIMUTH_BINS - 1);
-    Some((e * AZIMUTH_BINS + a) as u32)
+    let e = ((el / bin) as u32).min(ELEVATION_BINS as u32 - 1);
+    let a = ((az / bin) as u32).min(AZIMUTH_BINS as u32 - 1);
+    if none {
+        NO_BIN
+    } else {
+        e * AZIMUTH_BINS as u32 + a
+    }
 }
 
-/// `y.atan2(x)` within 1e-5 rad: a minimax polynomial on [0, 1] folded to the octants.
+/// No bin: a zero or NaN direction.
+const NO_BIN: u32 = u32::MAX;
+
+/// `y.atan2(x)` within 1e-5 rad: a minimax polynomial on [0, 1] folded to the octants, with
+/// selects instead of branches.
 fn fast_atan2(y: f32, x: f32) -> f32 {
     let (ax, ay) = (x.abs(), y.abs());
-    let (small, large) = if ax < ay { (ax, ay) } else { (ay, ax) };
-    if large == 0.0 {
-        return 0.0;
-    }
-    let a = small / large;
+    let (small, large) = (ax.min(ay), ax.max(ay));
+    let a = if large == 0.0 { 0.0 } else { small / large };
     let s = a * a;
     let mut r = ((((-0.011_721_2 * s + 0.052_653_32) * s - 0.116_432_87) * s + 0.193_543_46) * s
         - 0.332_623_47)
         * s;
     r = (r + 0.999_977_26) * a;
-    if ay > ax {
-        r = std::f32::consts::FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = std::f32::consts::PI - r;
-    }
+    r = if ay > ax {
+        std::f32::consts::FRAC_PI_2 - r
+    } else {
+        r
+    };
+    r = if x < 0.0 { std::f32::consts::PI - r } else { r };
     if y < 0.0 { -r } else { r }
 }
 
@@ -63,13 +69,17 @@ impl BeamIndex {
     /// Sorts the points `range` of `points` (finite ones) by their direction from `sensor`.
     pub fn new(points: &[[f32; 3]], range: std::ops::Range<usize>, sensor: Point3) -> Self {
         let o = sensor.coords.map(|v| v as f32);
-        let bins: Vec<u32> = points[range.clone()]
-            .par_iter()
-            .map(|p| bin_of([p[0] - o.x, p[1] - o.y, p[2] - o.z]).unwrap_or(u32::MAX))
-            .collect();
+        let mut bins = vec![NO_BIN; range.len()];
+        bins.par_chunks_mut(BIN_CHUNK)
+            .zip(points[range.clone()].par_chunks(BIN_CHUNK))
+            .for_each(|(bins, points)| {
+                for (b, p) in bins.iter_mut().zip(points) {
+                    *b = bin_of([p[0] - o.x, p[1] - o.y, p[2] - o.z]);
+                }
+            });
         let n = AZIMUTH_BINS * ELEVATION_BINS;
         let mut start = vec![0u32; n + 1];
-        for &b in bins.iter().filter(|&&b| b != u32::MAX) {
+        for &b in bins.iter().filter(|&&b| b != NO_BIN) {
             start[b as usize + 1] += 1;
         }
         for k in 0..n {
@@ -78,7 +88,7 @@ impl BeamIndex {
         let mut fill = start.clone();
         let mut order = vec![0u32; start[n] as usize];
         for (k, &b) in bins.iter().enumerate() {
-            if b != u32::MAX {
+            if b != NO_BIN {
                 let slot = &mut fill[b as usize];
                 order[*slot as usize] = (range.start + k) as u32;
                 *slot += 1;
@@ -205,6 +215,87 @@ fn bin_index(angle: f64, bins: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bin of a direction by the library's arctangent, in double precision.
+    fn exact_bin(d: [f32; 3]) -> Option<u32> {
+        let [x, y, z] = d.map(f64::from);
+        let horizontal = x.hypot(y);
+        if !(horizontal + z.abs() > 1e-9) {
+            return None;
+        }
+        let el = z.atan2(horizontal) + std::f64::consts::FRAC_PI_2;
+        let az = y.atan2(x) + std::f64::consts::PI;
+        let e = ((el / BIN_RAD) as usize).min(ELEVATION_BINS - 1);
+        let a = ((az / BIN_RAD) as usize).min(AZIMUTH_BINS - 1);
+        Some((e * AZIMUTH_BINS + a) as u32)
+    }
+
+    /// [`fast_atan2`] with branches, as it was written first: the selects must not change a
+    /// single result.
+    fn branching_atan2(y: f32, x: f32) -> f32 {
+        let (ax, ay) = (x.abs(), y.abs());
+        let (small, large) = if ax < ay { (ax, ay) } else { (ay, ax) };
+        if large == 0.0 {
+            return 0.0;
+        }
+        let a = small / large;
+        let s = a * a;
+        let mut r = ((((-0.011_721_2 * s + 0.052_653_32) * s - 0.116_432_87) * s
+            + 0.193_543_46)
+            * s
+            - 0.332_623_47)
+            * s;
+        r = (r + 0.999_977_26) * a;
+        if ay > ax {
+            r = std::f32::consts::FRAC_PI_2 - r;
+        }
+        if x < 0.0 {
+            r = std::f32::consts::PI - r;
+        }
+        if y < 0.0 { -r } else { r }
+    }
+
+    #[test]
+    fn directions_fall_in_their_bins() {
+        // The selects give what the branches gave, signed zeros and axes included; zero and
+        // NaN have no bin.
+        let values = [-3.0f32, -1.0, -0.37, -0.0, 0.0, 1e-30, 0.37, 1.0, 3.0];
+        for x in values {
+            for y in values {
+                assert_eq!(
+                    fast_atan2(y, x).to_bits(),
+                    branching_atan2(y, x).to_bits(),
+                    "{y} {x}"
+                );
+            }
+        }
+        for d in [[f32::NAN, 1.0, 0.0], [1.0, 0.0, f32::NAN], [0.0, -0.0, 0.0]] {
+            assert_eq!(bin_of(d), NO_BIN, "{d:?}");
+        }
+        // Away from bin edges (and from the seam at -pi, where a signed zero decides) the
+        // fast bin is the exact one.
+        let mut state = 11u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 40) as f32 / (1u64 << 24) as f32) * 20.0 - 10.0
+        };
+        let mut near_edge = 0;
+        for _ in 0..100_000 {
+            let d = [next(), next(), next()];
+            assert_eq!(
+                fast_atan2(d[1], d[0]).to_bits(),
+                branching_atan2(d[1], d[0]).to_bits()
+            );
+            let exact = exact_bin(d).unwrap_or(NO_BIN);
+            if bin_of(d) != exact {
+                // Only within the arctangent's error of a bin edge.
+                near_edge += 1;
+            }
+        }
+        assert!(near_edge < 100, "{near_edge} of 100000 off their bin");
+    }
 
     /// Points on a sphere of `radius` around `sensor`, every `step_deg` of elevation and
     /// azimuth.
