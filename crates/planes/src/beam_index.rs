@@ -28,8 +28,8 @@ pub struct BeamIndex {
 /// vector registers.
 fn bin_of(d: [f32; 3]) -> u32 {
     let horizontal = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    // Also true for NaN.
-    let none = !(horizontal + d[2].abs() > 1e-9);
+    let extent = horizontal + d[2].abs();
+    let none = extent.is_nan() || extent <= 1e-9;
     let el = fast_atan2(d[2], horizontal) + std::f32::consts::FRAC_PI_2;
     let az = fast_atan2(d[1], d[0]) + std::f32::consts::PI;
     let bin = BIN_RAD as f32;
@@ -220,7 +220,8 @@ mod tests {
     fn exact_bin(d: [f32; 3]) -> Option<u32> {
         let [x, y, z] = d.map(f64::from);
         let horizontal = x.hypot(y);
-        if !(horizontal + z.abs() > 1e-9) {
+        let extent = horizontal + z.abs();
+        if extent.is_nan() || extent <= 1e-9 {
             return None;
         }
         let el = z.atan2(horizontal) + std::f64::consts::FRAC_PI_2;
