@@ -274,13 +274,8 @@ mod tests {
         }
         // Away from bin edges (and from the seam at -pi, where a signed zero decides) the
         // fast bin is the exact one.
-        let mut state = 11u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 40) as f32 / (1u64 << 24) as f32) * 20.0 - 10.0
-        };
+        let mut uniform = crate::test_rng::uniform(11);
+        let mut next = || (uniform() * 20.0 - 10.0) as f32;
         let mut near_edge = 0;
         for _ in 0..100_000 {
             let d = [next(), next(), next()];

@@ -39,6 +39,8 @@ mod pipeline;
 mod plane_grid;
 mod refine;
 mod region_growing;
+#[cfg(test)]
+mod test_rng;
 
 pub use assign::NO_PLANE;
 pub use classify::PlaneLabel;

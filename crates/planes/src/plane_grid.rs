@@ -462,13 +462,8 @@ mod tests {
 
     #[test]
     fn barriers_clipped_to_the_raster_mark_what_the_whole_segment_does() {
-        let mut rng = 12345u64;
-        let mut next = || {
-            rng = rng
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (rng >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 2.5
-        };
+        let mut uniform = crate::test_rng::uniform(12345);
+        let mut next = || uniform() * 6.0 - 2.5;
         for _ in 0..300 {
             let (a, b) = (Point2::new(next(), next()), Point2::new(next(), next()));
             let mut clipped = grid();

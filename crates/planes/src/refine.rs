@@ -259,13 +259,7 @@ mod tests {
     #[test]
     fn medians_by_buckets_are_the_exact_medians() {
         // Values over many octaves, some beyond the buckets' range, many repeated.
-        let mut state = 7u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::uniform(7);
         for n in [0, 49, 60, 1000, 3 * chunked::CHUNK + 5] {
             let residuals: Vec<(f64, f64)> = (0..n)
                 .map(|i| {
