@@ -12,12 +12,14 @@ const PIECE_BYTES: usize = 1 << 20;
 /// The bytes of the file at `path`.
 pub(crate) fn read_whole(path: &Path) -> io::Result<Vec<u8>> {
     let mut file = File::open(path)?;
-    let len = usize::try_from(file.metadata()?.len()).unwrap_or(usize::MAX);
-    if len < 2 * PIECE_BYTES || len == usize::MAX {
-        let mut bytes = Vec::new();
-        file.read_to_end(&mut bytes)?;
-        return Ok(bytes);
-    }
+    let len = match usize::try_from(file.metadata()?.len()) {
+        Ok(len) if len >= 2 * PIECE_BYTES => len,
+        _ => {
+            let mut bytes = Vec::new();
+            file.read_to_end(&mut bytes)?;
+            return Ok(bytes);
+        }
+    };
     let mut bytes = vec![0u8; len];
     read_pieces(&file, &mut bytes)?;
     // Whatever the file grew by since its length was taken.

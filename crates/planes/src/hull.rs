@@ -1,6 +1,7 @@
 //! The outline of a plane's points: their convex hull in the plane's own 2D coordinates,
 //! and its area.
 
+use crate::assign::point;
 use crate::chunked;
 pub use hybridmap_geometry::convex_hull;
 use hybridmap_geometry::{Plane, Point2, Point3, Polygon2, Vector3};
@@ -79,18 +80,7 @@ fn convex_hull_of_kept_rows(
             let mut rows: Vec<Option<(Point2, Point2)>> = vec![None; row_count];
             for k in r.filter(kept) {
                 let p = points[k];
-                let row = &mut rows[((p.y - lo) / row_m) as usize];
-                match row {
-                    Some((l, h)) => {
-                        if p.x < l.x {
-                            *l = p;
-                        }
-                        if p.x > h.x {
-                            *h = p;
-                        }
-                    }
-                    None => *row = Some((p, p)),
-                }
+                widen(&mut rows[((p.y - lo) / row_m) as usize], (p, p));
             }
             rows
         })
@@ -98,17 +88,8 @@ fn convex_hull_of_kept_rows(
         let mut rows = parts.next().unwrap_or_default();
         for part in parts {
             for (row, other) in rows.iter_mut().zip(part) {
-                match (row.as_mut(), other) {
-                    (Some((l, h)), Some((ol, oh))) => {
-                        if ol.x < l.x {
-                            *l = ol;
-                        }
-                        if oh.x > h.x {
-                            *h = oh;
-                        }
-                    }
-                    (None, other) => *row = other,
-                    (Some(_), None) => {}
+                if let Some(other) = other {
+                    widen(row, other);
                 }
             }
         }
@@ -117,6 +98,22 @@ fn convex_hull_of_kept_rows(
         (0..points.len()).filter(kept).map(|k| points[k]).collect()
     };
     convex_hull(&extremes)
+}
+
+/// Widens a row's leftmost and rightmost points by `(left, right)`; of equals, the one the
+/// row holds stays.
+fn widen(row: &mut Option<(Point2, Point2)>, (left, right): (Point2, Point2)) {
+    match row {
+        Some((l, h)) => {
+            if left.x < l.x {
+                *l = left;
+            }
+            if right.x > h.x {
+                *h = right;
+            }
+        }
+        None => *row = Some((left, right)),
+    }
 }
 
 /// Height of the rows a plane's points are reduced by for their hull, metres.
@@ -140,29 +137,19 @@ pub const ISOLATION_CELL_M: f64 = 0.1;
 /// points: those alone in their cell of [`ISOLATION_CELL_M`] with no point in the 8 cells
 /// around, so that a few stray points do not stretch the outline.
 pub fn robust_plane_hull(basis: &PlaneBasis, points: &[[f32; 3]], members: &[u32]) -> Hull {
-    let projected: Vec<Point2> = chunked::map(members, |&i| {
-        let p = &points[i as usize];
-        basis.coords_of(&Point3::new(
-            f64::from(p[0]),
-            f64::from(p[1]),
-            f64::from(p[2]),
-        ))
-    });
-    let extent = |qs: &[Point2]| {
-        qs.iter().fold(
-            (
-                Point2::new(f64::INFINITY, f64::INFINITY),
-                Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-            ),
-            |(lo, hi), q| (lo.inf(q), hi.sup(q)),
-        )
-    };
-    let (lo, hi) = extent(
-        &chunked::per_chunk(projected.len(), |r| extent(&projected[r]))
-            .into_iter()
-            .flat_map(|(lo, hi)| [lo, hi])
-            .collect::<Vec<_>>(),
+    let projected: Vec<Point2> =
+        chunked::map(members, |&i| basis.coords_of(&point(&points[i as usize])));
+    let empty = (
+        Point2::new(f64::INFINITY, f64::INFINITY),
+        Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
     );
+    let (lo, hi) = chunked::per_chunk(projected.len(), |r| {
+        projected[r]
+            .iter()
+            .fold(empty, |(lo, hi), q| (lo.inf(q), hi.sup(q)))
+    })
+    .into_iter()
+    .fold(empty, |(lo, hi), (l, h)| (lo.inf(&l), hi.sup(&h)));
     let (w, h) = (
         ((hi.x - lo.x) / ISOLATION_CELL_M).floor() + 1.0,
         ((hi.y - lo.y) / ISOLATION_CELL_M).floor() + 1.0,
