@@ -1,20 +1,15 @@
 //! hybridmap: reliable 2D maps of indoor buildings from planar and 3D laser features.
 //!
-//! The library half of the `hybridmap` command: the run directory a simulated or recorded
-//! tour is stored in, and the ground-truth export. The stages themselves live in the
-//! workspace crates: `hybridmap-geometry`, `hybridmap-world`, `hybridmap-sim`,
-//! `hybridmap-formats`.
+//! The library half of the `hybridmap` command: the edges of the pipeline. The run
+//! directory a simulated or recorded tour is stored in, read once and written atomically
+//! ([`run_dir`]), the clouds `planes` takes ([`scan_input`]), and the writers of every
+//! output ([`planes_out`], [`topology_out`], [`map_out`], [`report`]). The stages live in the
+//! workspace crates; the hybrid pipeline that orders them in `hybridmap-pipeline`, and every
+//! comparison with the truth in `hybridmap-eval`.
 
-pub mod laser_log;
-pub mod map_eval;
 pub mod map_out;
-pub mod map_pipeline;
-pub mod maps;
 pub mod planes_out;
-pub mod planes_truth;
 pub mod report;
 pub mod run_dir;
 pub mod scan_input;
 pub mod topology_out;
-pub mod topology_truth;
-pub mod world_json;

@@ -15,14 +15,14 @@
 //!   report.html                   the self-contained report
 //! ```
 
-use crate::map_eval::MapEvaluation;
-use crate::map_pipeline::HybridRun;
 use crate::planes_out::PlanesJson;
 use crate::topology_out::{topology_json, write_rooms_png};
 use anyhow::{Context, Result};
+use hybridmap_eval::MapEvaluation;
 use hybridmap_formats::map_server::{write_map, write_png};
 use hybridmap_formats::tum::{StampedPose, write_tum};
 use hybridmap_formats::write_atomically;
+use hybridmap_pipeline::HybridRun;
 use serde_json::{Value, json};
 use std::path::Path;
 

@@ -3,14 +3,14 @@
 //! stop's planes from above, and, for a simulated run, the errors against the truth and the
 //! time of each stage.
 
-use crate::map_eval::MapEvaluation;
-use crate::map_pipeline::HybridRun;
 use crate::planes_out::label_colour;
 use crate::topology_out::topology_svg;
 use anyhow::Result;
 use base64::Engine;
+use hybridmap_eval::MapEvaluation;
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_fusion::HybridGrid;
+use hybridmap_pipeline::HybridRun;
 use hybridmap_planes::PlaneMap;
 use std::fmt::Write as _;
 
@@ -206,7 +206,7 @@ fn evaluation_table(s: &mut String, e: &MapEvaluation) {
         &[
             format!(
                 "wall recall by length (at {} m)",
-                crate::map_eval::WALL_CUT_M
+                hybridmap_eval::map::WALL_CUT_M
             ),
             format!(
                 "{:.1} % of {:.1} m",

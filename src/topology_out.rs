@@ -3,12 +3,13 @@
 
 use anyhow::Result;
 use base64::Engine;
+use hybridmap_eval::topology_truth::{found, rectangle_polygon};
+use hybridmap_eval::{FoundDoor, FoundRoom};
 use hybridmap_formats::FormatError;
 use hybridmap_formats::label_image::label_png;
 use hybridmap_formats::map_server::{OccupancyMap, png_bytes, read_grayscale, read_map};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_geometry::Point2;
-use hybridmap_topology::free_space::FreeSpace;
 use hybridmap_topology::graph::TopologicalMap;
 use hybridmap_topology::room_segmentation::RoomSegmentation;
 use serde::{Deserialize, Serialize};
@@ -40,17 +41,6 @@ pub fn read_input_map(path: &Path, resolution_m: Option<f64>) -> Result<Occupanc
     let resolution_m = resolution_m.unwrap_or(0.05);
     let (w, h, pixels) = read_grayscale(path)?;
     Ok(OccupancyMap::from_floor_plan(w, h, &pixels, resolution_m))
-}
-
-/// The free space of a map.
-pub fn free_space_of(map: &OccupancyMap) -> FreeSpace {
-    FreeSpace::from_occupancy(
-        map.width,
-        map.height,
-        map.resolution_m,
-        map.origin,
-        &map.cells,
-    )
 }
 
 /// Writes the room labels as a 16-bit PNG the size of the map, top row first.
@@ -99,7 +89,7 @@ pub struct RectangleJson {
 impl RectangleJson {
     /// The rectangle's corners, counter-clockwise.
     pub fn polygon(&self) -> hybridmap_geometry::Polygon2 {
-        crate::topology_truth::rectangle_polygon(self.center, self.yaw, self.width, self.depth)
+        rectangle_polygon(self.center, self.yaw, self.width, self.depth)
     }
 }
 
@@ -159,6 +149,20 @@ struct TopologyJson<'a> {
     doors: Vec<DoorJson>,
     #[serde(skip_serializing_if = "Option::is_none")]
     extra: Option<&'a serde_json::Value>,
+}
+
+/// The rooms (by their rectangles) and doors of a `topology.json` as read back, for scoring.
+pub fn found_in_file(file: &TopologyFile) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
+    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
+    found(
+        file.rooms.iter().map(|r| (r.id, r.rectangle.polygon())),
+        file.doors.iter().map(|d| {
+            (
+                nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
+                d.rooms,
+            )
+        }),
+    )
 }
 
 fn xy(p: Point2) -> [f64; 2] {

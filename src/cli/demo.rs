@@ -3,7 +3,7 @@
 use super::map::map_run;
 use super::simulate::{print_summary, simulate_to};
 use anyhow::Result;
-use hybridmap::map_pipeline::MapConfig;
+use hybridmap_pipeline::MapConfig;
 use hybridmap_sim::SimConfig;
 use hybridmap_world::{World, embedded_world};
 use std::path::PathBuf;

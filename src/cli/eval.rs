@@ -1,13 +1,13 @@
 //! `hybridmap eval`: results against ground truth.
 
 use anyhow::Result;
+use hybridmap_eval::segmentation::{
+    DoorScores, RoomScores, door_scores, doors_of_labels, label_components, room_scores, true_doors,
+};
 use hybridmap_eval::{TopologyScores, evaluate_trajectory, score_topology};
 use hybridmap_formats::label_image::read_label_png;
 use hybridmap_formats::map_server::read_grayscale;
 use hybridmap_formats::tum::read_tum;
-use hybridmap_topology::evaluate::{
-    DoorScores, RoomScores, door_scores, doors_of_labels, label_components, room_scores, true_doors,
-};
 use std::path::{Path, PathBuf};
 
 /// Options of `hybridmap eval`.
@@ -173,9 +173,9 @@ pub fn evaluate_topology(
     door_tolerance_m: f64,
 ) -> Result<TopologyScores> {
     let found = hybridmap::topology_out::read_topology_json(topology)?;
-    let truth: hybridmap::world_json::WorldTruth = hybridmap::run_dir::read_json(world)?;
-    let (true_rooms, true_doors) = hybridmap::topology_truth::true_topology(&truth);
-    let (found_rooms, found_doors) = hybridmap::topology_truth::found_in_file(&found);
+    let truth: hybridmap_eval::WorldTruth = hybridmap::run_dir::read_json(world)?;
+    let (true_rooms, true_doors) = hybridmap_eval::topology_truth::true_topology(&truth);
+    let (found_rooms, found_doors) = hybridmap::topology_out::found_in_file(&found);
     Ok(score_topology(
         &true_rooms,
         &true_doors,

@@ -1,11 +1,12 @@
 //! `hybridmap map`: the whole pipeline on a recorded run, with its report.
 
 use super::progress::Bars;
-use anyhow::Result;
-use hybridmap::map_eval::{MapEvaluation, evaluate};
+use anyhow::{Context, Result};
 use hybridmap::map_out::write_outputs;
-use hybridmap::map_pipeline::{HybridRun, MapConfig, run_pipeline};
 use hybridmap::report::report_html;
+use hybridmap::run_dir;
+use hybridmap_eval::{MapEvaluation, evaluate_map};
+use hybridmap_pipeline::{HybridRun, MapConfig};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -37,23 +38,32 @@ pub fn map_run(
     replace: bool,
     cfg: &MapConfig,
 ) -> Result<(HybridRun, Option<MapEvaluation>)> {
-    if !run.join("log.clf").exists() {
-        anyhow::bail!(
-            "{}: not a run directory (no log.clf; `hybridmap simulate --out DIR` writes one)",
-            run.display()
-        );
-    }
     if out.exists() && !replace {
         anyhow::bail!(
             "{} exists; choose another --out or pass --force to replace it",
             out.display()
         );
     }
-    let bars = Bars::new();
-    let result = run_pipeline(run, cfg, &bars)?;
-    bars.finish();
     let t = Instant::now();
-    let evaluation = evaluate(run, &result)?;
+    let loaded = run_dir::load(run)?;
+    let load_s = t.elapsed().as_secs_f64();
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let bars = Bars::new();
+    let result = hybridmap_pipeline::run(loaded.input, cfg, &bars)
+        .with_context(|| format!("the hybrid map of {}", run.display()))?;
+    bars.finish();
+    for w in &result.warnings {
+        eprintln!("warning: {w}");
+    }
+    let t = Instant::now();
+    let evaluation = loaded
+        .truth
+        .as_ref()
+        .map(|truth| evaluate_map(truth, &result))
+        .transpose()
+        .with_context(|| format!("scoring against {}", run.join("truth").display()))?;
     let eval_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let name = run
@@ -64,12 +74,15 @@ pub fn map_run(
     let html = report_html(&name, &result, evaluation.as_ref())?;
     write_outputs(out, replace, &result, evaluation.as_ref(), &html)?;
     let write_s = t.elapsed().as_secs_f64();
-    print_summary(&result, evaluation.as_ref(), eval_s, write_s);
+    print_summary(&result, evaluation.as_ref(), [load_s, eval_s, write_s]);
     println!("report       {}", out.join("report.html").display());
     Ok((result, evaluation))
 }
 
-fn print_summary(run: &HybridRun, e: Option<&MapEvaluation>, eval_s: f64, write_s: f64) {
+/// Prints the stages' times (`[load, evaluation, writing]` around the pipeline's) and the
+/// figures of the map, and of its evaluation when the run has a truth.
+fn print_summary(run: &HybridRun, e: Option<&MapEvaluation>, [load_s, eval_s, write_s]: [f64; 3]) {
+    println!("  {load_s:>8.3} s  loading the run");
     for (name, s) in &run.stage_s {
         println!("  {:>8.3} s  {name}", s);
     }

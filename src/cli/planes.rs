@@ -2,8 +2,9 @@
 
 use anyhow::{Context, Result};
 use hybridmap::planes_out::{OUTPUT_FILES, write_outputs};
-use hybridmap::planes_truth::{evaluate, load_truth};
+use hybridmap::run_dir::load_stop_truth;
 use hybridmap::scan_input::{InputOptions, is_index, load_scans};
+use hybridmap_eval::plane_map::evaluate;
 use hybridmap_formats::write_atomically;
 use hybridmap_planes::{PlaneLabel, PlanesConfig, pipeline};
 use std::path::PathBuf;
@@ -89,7 +90,7 @@ pub fn run(args: &Args) -> Result<()> {
             args.inputs.len() == 1,
             "--evaluate takes a single sweeps.json as input"
         );
-        Some(evaluate(&map, &load_truth(index, &args.stops)?))
+        Some(evaluate(&map, &load_stop_truth(index, &args.stops)?))
     } else {
         None
     };

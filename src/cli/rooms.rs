@@ -2,10 +2,10 @@
 
 use anyhow::{Context, Result};
 use hybridmap::topology_out::{
-    free_space_of, map_image, read_input_map, rooms_png, topology_json, topology_svg_over,
-    write_text,
+    map_image, read_input_map, rooms_png, topology_json, topology_svg_over, write_text,
 };
 use hybridmap_formats::write_bytes_atomically;
+use hybridmap_pipeline::occupancy::free_space_of;
 use hybridmap_topology::graph::{TopologyConfig, graph_of};
 use hybridmap_topology::room_segmentation::segment_rooms;
 use std::path::PathBuf;

@@ -2,11 +2,11 @@
 
 use super::progress::Bars;
 use anyhow::{Context, Result};
-use hybridmap::laser_log::range_scans;
-use hybridmap::maps::occupancy_map;
 use hybridmap_formats::carmen::{ParseMode, read_log};
 use hybridmap_formats::map_server::{write_map, write_png};
 use hybridmap_formats::tum::{StampedPose, write_tum};
+use hybridmap_pipeline::laser_log::range_scans;
+use hybridmap_pipeline::occupancy::occupancy_map;
 use hybridmap_slam::{SlamConfig, SlamResult, run_slam};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -23,6 +23,13 @@ use image::{DynamicImage, ImageReader};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// An occupied cell of an [`OccupancyMap`] (`nav_msgs/OccupancyGrid`'s certain obstacle).
+pub const OCCUPIED: i8 = 100;
+/// A free cell of an [`OccupancyMap`].
+pub const FREE: i8 = 0;
+/// A cell of an [`OccupancyMap`] never observed.
+pub const UNKNOWN: i8 = -1;
+
 /// An occupancy grid map in ROS `OccupancyGrid` convention (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OccupancyMap {

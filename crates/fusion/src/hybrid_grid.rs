@@ -11,7 +11,7 @@
 //! must be seen from two stops (the table tops the planes found come in as footprints).
 
 use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2};
-use hybridmap_topology::evaluate::label_components;
+use hybridmap_topology::components::label_components;
 use hybridmap_topology::free_space::{for_each_neighbour4, for_each_neighbour8};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -14,9 +14,9 @@
 //!    beam's noise leave it (`refine`);
 //! 5. `gravity`: up from the sensor pose, or estimated from the dominant planes;
 //! 6. `classify`: floor, ceiling, wall, wall candidate, table, shelf, other;
-//! 7. `outline`: walls in 2D, gaps closed by virtual segments, the room rectangle;
+//! 7. `outline`: walls in 2D, gaps closed by virtual segments, the room rectangle.
 //!
-//! and `evaluate` scores the result against per-point truth.
+//! Scores against per-point truth are in the `hybridmap-eval` crate.
 
 mod assign;
 mod barriers;
@@ -26,7 +26,6 @@ mod cells;
 mod chunked;
 mod classify;
 mod config;
-pub mod evaluate;
 mod gravity;
 mod hull;
 mod input;
@@ -45,7 +44,8 @@ mod test_rng;
 pub use assign::NO_PLANE;
 pub use classify::PlaneLabel;
 pub use config::PlanesConfig;
+pub use hull::PlaneBasis;
 pub use input::{ScanInfo, ScanSet};
 pub use map::{DetectedPlane, PlaneMap, Stats};
-pub use outline::{Outline, OutlineSegment, RoomRectangle};
+pub use outline::{Outline, OutlineSegment, RoomRectangle, normalize_yaw};
 pub use pipeline::{PlanesError, pipeline};

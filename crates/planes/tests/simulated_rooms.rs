@@ -6,10 +6,10 @@
 //! ceiling, wall and table points labelled right, and the room rectangle within 10 cm and
 //! 2 degrees.
 
-use hybridmap_geometry::{Point3, Polygon2, Vector3};
-use hybridmap_planes::evaluate::{
+use hybridmap_eval::planes::{
     LabelAccuracy, TruthPlanes, detection, rectangle_errors, true_room_rectangle,
 };
+use hybridmap_geometry::{Point3, Polygon2, Vector3};
 use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use hybridmap_sim::{NoProgress, SimConfig, simulate};
 use hybridmap_world::{SurfaceLabel, World};

@@ -6,9 +6,9 @@
 //! * [`room_segmentation`]: the free space cut into rooms at narrow passages (doors);
 //! * [`room_shape`]: each room's rectangle, or its polygon where it is not rectangular;
 //! * [`graph`]: rooms and doors as the topological graph;
-//! * [`evaluate`]: the IPA room-segmentation benchmark's scores.
+//! * [`components`]: connected components of a grid's cells.
 
-pub mod evaluate;
+pub mod components;
 pub mod free_space;
 pub mod graph;
 pub mod lines;

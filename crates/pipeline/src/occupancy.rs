@@ -1,8 +1,9 @@
-//! Conversions of the stages' maps into ROS map_server maps.
+//! Conversions between the stages' grids and ROS map_server maps.
 
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_geometry::Pose2;
 use hybridmap_slam::Grid;
+use hybridmap_topology::free_space::FreeSpace;
 
 /// The observed part of a SLAM grid as a trinary map: a cell whose hit ratio exceeds
 /// `occupied_ratio` is occupied (100), any other observed cell free (0), the rest unknown.
@@ -34,4 +35,15 @@ pub fn occupancy_map(grid: &Grid, occupied_ratio: f64) -> OccupancyMap {
         origin: Pose2::new(lo.0 as f64 * res, lo.1 as f64 * res, 0.0),
         cells,
     }
+}
+
+/// The free space of a map_server map, for room segmentation.
+pub fn free_space_of(map: &OccupancyMap) -> FreeSpace {
+    FreeSpace::from_occupancy(
+        map.width,
+        map.height,
+        map.resolution_m,
+        map.origin,
+        &map.cells,
+    )
 }

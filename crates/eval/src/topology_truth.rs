@@ -1,10 +1,9 @@
 //! The rooms and doors of a simulated world's truth (`truth/world.json`), for scoring
 //! topological maps.
 
-use crate::planes_truth::room_rectangle;
-use crate::topology_out::TopologyFile;
-use crate::world_json::WorldTruth;
-use hybridmap_eval::{FoundDoor, FoundRoom, TrueDoor, TrueRoom};
+use crate::plane_map::room_rectangle;
+use crate::topology::{FoundDoor, FoundRoom, TrueDoor, TrueRoom};
+use crate::truth::WorldTruth;
 use hybridmap_geometry::{Point2, Polygon2};
 use hybridmap_topology::graph::TopologicalMap;
 
@@ -47,21 +46,8 @@ pub fn found_topology(topology: &TopologicalMap) -> (Vec<FoundRoom>, Vec<FoundDo
     )
 }
 
-/// The rooms (by their rectangles) and doors of a `topology.json` as read back.
-pub fn found_in_file(file: &TopologyFile) -> (Vec<FoundRoom>, Vec<FoundDoor>) {
-    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
-    found(
-        file.rooms.iter().map(|r| (r.id, r.rectangle.polygon())),
-        file.doors.iter().map(|d| {
-            (
-                nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
-                d.rooms,
-            )
-        }),
-    )
-}
-
-fn found(
+/// Rooms (id, rectangle) and doors (center, rooms) as the scores take them.
+pub fn found(
     rooms: impl Iterator<Item = (u32, Polygon2)>,
     doors: impl Iterator<Item = (Point2, [u32; 2])>,
 ) -> (Vec<FoundRoom>, Vec<FoundDoor>) {

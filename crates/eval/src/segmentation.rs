@@ -4,9 +4,10 @@
 //! Label images are row-major grids of room ids, 0 = no room; both images of a comparison
 //! must have the same size and row order.
 
-use crate::free_space::{for_each_neighbour4, for_each_neighbour8};
+pub use hybridmap_topology::components::label_components;
+use hybridmap_topology::free_space::{for_each_neighbour4, for_each_neighbour8};
 use serde::Serialize;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// Per-room recall and precision of a segmentation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -26,9 +27,9 @@ pub struct RoomScores {
 /// The IPA benchmark's room recall and precision of `found` against `truth`. An image with
 /// no room scores 0 on its side.
 pub fn room_scores(found: &[u32], truth: &[u32]) -> RoomScores {
-    let mut overlap: HashMap<(u32, u32), usize> = HashMap::new();
-    let mut found_area: HashMap<u32, usize> = HashMap::new();
-    let mut true_area: HashMap<u32, usize> = HashMap::new();
+    let mut overlap: BTreeMap<(u32, u32), usize> = BTreeMap::new();
+    let mut found_area: BTreeMap<u32, usize> = BTreeMap::new();
+    let mut true_area: BTreeMap<u32, usize> = BTreeMap::new();
     for (&f, &t) in found.iter().zip(truth) {
         if f != 0 {
             *found_area.entry(f).or_default() += 1;
@@ -40,15 +41,15 @@ pub fn room_scores(found: &[u32], truth: &[u32]) -> RoomScores {
             *overlap.entry((t, f)).or_default() += 1;
         }
     }
-    let mut best_for_true: HashMap<u32, usize> = HashMap::new();
-    let mut best_for_found: HashMap<u32, usize> = HashMap::new();
+    let mut best_for_true: BTreeMap<u32, usize> = BTreeMap::new();
+    let mut best_for_found: BTreeMap<u32, usize> = BTreeMap::new();
     for (&(t, f), &n) in &overlap {
         let bt = best_for_true.entry(t).or_default();
         *bt = (*bt).max(n);
         let bf = best_for_found.entry(f).or_default();
         *bf = (*bf).max(n);
     }
-    let mean = |areas: &HashMap<u32, usize>, best: &HashMap<u32, usize>| {
+    let mean = |areas: &BTreeMap<u32, usize>, best: &BTreeMap<u32, usize>| {
         if areas.is_empty() {
             return 0.0;
         }
@@ -64,48 +65,6 @@ pub fn room_scores(found: &[u32], truth: &[u32]) -> RoomScores {
         true_rooms: true_area.len(),
         found_rooms: found_area.len(),
     }
-}
-
-/// Labels the 4-connected components of `inside` cells from 1, in scan order; components of
-/// fewer than `min_cells` cells get 0. Returns the labels and the number of components.
-///
-/// This is how the IPA benchmark reads its ground truth: free pixels (above 250) cut into
-/// rooms by black lines across the doorways, specks under 100 pixels being no room.
-pub fn label_components(
-    inside: &[bool],
-    width: usize,
-    height: usize,
-    min_cells: usize,
-) -> (Vec<u32>, usize) {
-    let mut labels = vec![0u32; width * height];
-    let mut seen = vec![false; width * height];
-    let mut stack = Vec::new();
-    let mut members = Vec::new();
-    let mut count = 0u32;
-    for start in 0..width * height {
-        if !inside[start] || seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        members.clear();
-        while let Some(i) = stack.pop() {
-            members.push(i);
-            for_each_neighbour4(i % width, i / width, width, height, |j| {
-                if inside[j] && !seen[j] {
-                    seen[j] = true;
-                    stack.push(j);
-                }
-            });
-        }
-        if members.len() >= min_cells {
-            count += 1;
-            for &i in &members {
-                labels[i] = count;
-            }
-        }
-    }
-    (labels, count as usize)
 }
 
 /// A door as a group of cells, with its centre in cell units (`col + 0.5`, `row + 0.5`).
@@ -280,17 +239,6 @@ mod tests {
         // The big room split in halves: recall (0.5 + 1) / 2.
         let s = room_scores(&[1, 1, 2, 2, 3, 3], &truth);
         assert!((s.recall - 0.75).abs() < 1e-12 && s.precision == 1.0);
-    }
-
-    #[test]
-    fn components_are_four_connected_and_specks_dropped() {
-        // Cell 8 touches cell 4 only diagonally: a component of its own, a speck at min 2.
-        let inside = [true, false, false, true, true, false, false, false, true];
-        let (labels, n) = label_components(&inside, 3, 3, 1);
-        assert_eq!(n, 2);
-        assert_eq!(labels, vec![1, 0, 0, 1, 1, 0, 0, 0, 2]);
-        let (_, n) = label_components(&inside, 3, 3, 2);
-        assert_eq!(n, 1);
     }
 
     #[test]

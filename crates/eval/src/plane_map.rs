@@ -1,20 +1,16 @@
-//! Scoring `hybridmap planes` on a simulated run: the per-point truth of the stops used
-//! (`truth/sweeps/NNNN.pcd`, channel `label` = surface id) and the world's surfaces and rooms
-//! (`truth/world.json`), against the planes found.
+//! A plane map scored against a simulated run's truth: the per-point truth of the stops
+//! used (`truth/sweeps/NNNN.pcd`, channel `label` = surface id) and the world's surfaces and
+//! rooms (`truth/world.json`), loaded by the caller.
 
-use crate::run_dir::{SweepIndex, read_json};
-use crate::scan_input::{ScanInputError, run_root, selected_stops};
-use crate::world_json::WorldTruth;
-use hybridmap_formats::{FormatError, Location, read_cloud};
-use hybridmap_geometry::{Point2, Polygon2, Pose2};
-use hybridmap_planes::evaluate::{
+use crate::planes::{
     Detection, LabelAccuracy, Mismatch, RectangleErrors, TruthPlanes, detection, mismatches,
-    rectangle_errors, true_room_rectangle,
+    normalize_yaw, rectangle_errors, true_room_rectangle,
 };
+use crate::truth::WorldTruth;
+use hybridmap_geometry::{Point2, Polygon2, Pose2};
 use hybridmap_planes::{PlaneLabel, PlaneMap, RoomRectangle};
 use hybridmap_world::{SurfaceLabel, SurfaceLabel as L};
 use serde::Serialize;
-use std::path::Path;
 
 /// Planes of at least this many points count in the detection scores.
 pub const MIN_POINTS: usize = 400;
@@ -71,46 +67,6 @@ pub struct MissedPlane {
     pub surfaces: Vec<u32>,
 }
 
-/// Loads the truth of the selected stops of the run `index_path` belongs to.
-pub fn load_truth(index_path: &Path, stops: &[usize]) -> Result<StopTruth, ScanInputError> {
-    let root = run_root(index_path);
-    let index: SweepIndex = read_json(index_path)?;
-    let truth_path = root.join("truth/sweeps.json");
-    let truth: SweepIndex = read_json(&truth_path)?;
-    let world: WorldTruth = read_json(&root.join("truth/world.json"))?;
-    let selected = selected_stops(index_path, &index, stops)?;
-    let mut surfaces = Vec::new();
-    for &s in &selected {
-        let entry = truth.stops.get(s).ok_or_else(|| ScanInputError::NoStop {
-            path: truth_path.clone(),
-            stop: s,
-            count: truth.stops.len(),
-        })?;
-        let file = root.join("truth").join(&entry.file);
-        let cloud = read_cloud(&file)?;
-        let label = cloud.channel("label").ok_or_else(|| {
-            FormatError::invalid(&file, Location::None, "no `label` channel of surface ids")
-        })?;
-        surfaces.extend(label.values.iter().map(|&v| v as i32));
-    }
-    let first = selected.first().copied().unwrap_or(0);
-    let (found_pose, true_pose) = match (index.stops.get(first), truth.stops.get(first)) {
-        (Some(a), Some(b)) => (a.pose, b.pose),
-        _ => (Pose2::IDENTITY, Pose2::IDENTITY),
-    };
-    let room = truth
-        .stops
-        .get(first)
-        .and_then(|e| e.room)
-        .and_then(|id| room_rectangle(&world, id).map(|r| (id, r)));
-    Ok(StopTruth {
-        world,
-        surfaces,
-        room,
-        world_from_input: true_pose * found_pose.inverse(),
-    })
-}
-
 /// The free rectangle of room `id` of the truth: between the faces of its walls.
 pub fn room_rectangle(world: &WorldTruth, id: u32) -> Option<RoomRectangle> {
     let room = world.rooms.iter().find(|r| r.id == id)?;
@@ -165,7 +121,7 @@ pub fn evaluate(map: &PlaneMap, truth: &StopTruth) -> Evaluation {
         let c = t.transform_point(Point2::new(r.center[0], r.center[1]));
         RoomRectangle {
             center: [c.x, c.y],
-            yaw: hybridmap_planes::evaluate::normalize_yaw(r.yaw + t.theta),
+            yaw: normalize_yaw(r.yaw + t.theta),
             ..r
         }
     });

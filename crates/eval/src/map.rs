@@ -1,25 +1,17 @@
 //! `hybridmap map` against a simulated run's truth: pose, rooms and doors (2D alone and
 //! hybrid), wall recall by length (2D alone and hybrid), table tops and planes.
 
-use crate::map_pipeline::HybridRun;
-use crate::planes_truth::{
-    Evaluation as PlanesEvaluation, evaluate as evaluate_planes, load_truth,
-};
-use crate::run_dir::read_json;
+use crate::plane_map::{Evaluation as PlanesEvaluation, StopTruth, evaluate as evaluate_planes};
+use crate::topology::{FoundDoor, FoundRoom, TopologyScores, score_topology};
 use crate::topology_truth::{found_topology, true_topology};
-use crate::world_json::WorldTruth;
-use anyhow::Result;
-use hybridmap_eval::{
-    FoundDoor, FoundRoom, TopologyScores, TrajectoryErrors, WallRecall, evaluate_trajectory,
-    face_at_height, score_topology, wall_recall,
-};
+use crate::trajectory::{EvalError, TrajectoryErrors, evaluate_trajectory};
+use crate::walls::{WallRecall, face_at_height, wall_recall};
 use hybridmap_formats::map_server::OccupancyMap;
-use hybridmap_formats::tum::read_tum;
 use hybridmap_fusion::PlaceKind;
 use hybridmap_geometry::{Point2, Polygon2, Pose2};
+use hybridmap_pipeline::HybridRun;
 use hybridmap_world::SurfaceLabel;
 use serde::Serialize;
-use std::path::Path;
 
 /// Height at which the true walls are cut for the wall recall: a robot's body height, below
 /// furniture tops, where a wall hidden behind a sideboard is missing from a planar map.
@@ -81,22 +73,23 @@ pub struct MapEvaluation {
     pub people: PeopleScores,
 }
 
-/// Scores `result` against the truth of the run `run`, if it has one (`truth/`).
-pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>> {
-    let world_path = run.join("truth/world.json");
-    if !world_path.exists() {
-        return Ok(None);
-    }
-    let world: WorldTruth = read_json(&world_path)?;
-    let truth_path: Vec<(f64, Pose2)> = read_tum(&run.join("truth/trajectory.tum"))?
-        .iter()
-        .map(|p| (p.timestamp_s, p.planar()))
-        .collect();
-    let pose = evaluate_trajectory(&result.slam.trajectory, &truth_path, 0.02, 1.0)?;
+/// The truth of a simulated run (its `truth/` folder), loaded by the caller.
+#[derive(Debug, Clone)]
+pub struct RunTruth {
+    /// The true robot pose at every laser scan's time, `(timestamp, world_from_robot)`.
+    pub trajectory: Vec<(f64, Pose2)>,
+    /// The world and the per-point truth of every stop, in the run's stop order.
+    pub stops: StopTruth,
+}
+
+/// Scores `result` against the truth of its run.
+pub fn evaluate(truth: &RunTruth, result: &HybridRun) -> Result<MapEvaluation, EvalError> {
+    let world = &truth.stops.world;
+    let pose = evaluate_trajectory(&result.slam.trajectory, &truth.trajectory, 0.02, 1.0)?;
     // Found geometry into the world frame.
     let world_from_map = pose.alignment;
 
-    let (true_rooms, true_doors) = true_topology(&world);
+    let (true_rooms, true_doors) = true_topology(world);
     let score = |topology| {
         let (rooms, doors) = found_topology(topology);
         let rooms: Vec<FoundRoom> = rooms
@@ -136,7 +129,7 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
     let walls_2d = recall(&result.map_2d);
     let walls = recall(&result.map_hybrid);
 
-    let planes_truth = load_truth(&run.join("sweeps.json"), &[])?;
+    let planes_truth = &truth.stops;
     let mut points_on = vec![0usize; world.surfaces.len()];
     for &s in &planes_truth.surfaces {
         if let Some(n) = usize::try_from(s).ok().and_then(|s| points_on.get_mut(s)) {
@@ -163,9 +156,9 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
         .collect();
     let tables = score_tables(&true_tables, &found_tables);
 
-    let planes = evaluate_planes(&result.merged_planes, &planes_truth);
+    let planes = evaluate_planes(&result.merged_planes, planes_truth);
     let people = people_scores(result, &planes_truth.surfaces);
-    Ok(Some(MapEvaluation {
+    Ok(MapEvaluation {
         pose,
         topology_2d,
         topology,
@@ -174,7 +167,7 @@ pub fn evaluate(run: &Path, result: &HybridRun) -> Result<Option<MapEvaluation>>
         tables,
         planes,
         people,
-    }))
+    })
 }
 
 /// Counts the cells of people's points (truth label -1) in the band and those the hybrid grid

@@ -6,11 +6,9 @@
 //! them apart. A found plane and a true plane are a correct detection when at least 80% of
 //! each one's points belong to the other; only planes of at least `min_points` points count.
 
-use crate::classify::PlaneLabel;
-use crate::hull::PlaneBasis;
-use crate::outline::RoomRectangle;
-pub use crate::outline::normalize_yaw;
 use hybridmap_geometry::{Point2, Polygon2, Segment2, Vector2};
+pub use hybridmap_planes::normalize_yaw;
+use hybridmap_planes::{PlaneBasis, PlaneLabel, RoomRectangle};
 use hybridmap_world::{Surface, SurfaceLabel};
 use serde::Serialize;
 use std::collections::BTreeMap;
