@@ -2,12 +2,11 @@
 //! `topology.svg`.
 
 use anyhow::Result;
-use base64::Engine;
 use hybridmap_eval::topology_truth::{found, rectangle_polygon};
 use hybridmap_eval::{FoundDoor, FoundRoom};
 use hybridmap_formats::FormatError;
 use hybridmap_formats::label_image::label_png;
-use hybridmap_formats::map_server::{OccupancyMap, png_bytes, read_grayscale, read_map};
+use hybridmap_formats::map_server::{OccupancyMap, read_grayscale, read_map};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_geometry::Point2;
 use hybridmap_topology::graph::TopologicalMap;
@@ -217,134 +216,6 @@ pub fn topology_json(
         extra,
     };
     serde_json::to_value(json).unwrap_or(serde_json::Value::Null)
-}
-
-/// A colour for room `id`: hues spread by the golden angle.
-pub fn room_colour(id: u32) -> (u8, u8, u8) {
-    let hue = (f64::from(id) * 137.507_764) % 360.0;
-    let (s, v) = (0.55, 0.92);
-    let c = v * s;
-    let x = c * (1.0 - ((hue / 60.0) % 2.0 - 1.0).abs());
-    let (r, g, b) = match (hue / 60.0) as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    let to = |f: f64| ((f + m) * 255.0).round() as u8;
-    (to(r), to(g), to(b))
-}
-
-/// An SVG of the graph drawn over the map: the map image, the rooms' outlines tinted, the
-/// doors in red, and the graph's nodes and edges. One SVG unit is one map cell; y points
-/// down as in the image.
-pub fn topology_svg(map: &OccupancyMap, topo: &TopologicalMap) -> Result<String> {
-    topology_svg_over(map, &map_image(map)?, topo)
-}
-
-/// The map as the PNG [`topology_svg_over`] draws on, base64-encoded: it needs only the
-/// map, so it can be made while the rooms are found.
-pub fn map_image(map: &OccupancyMap) -> Result<String> {
-    let png = png_bytes(map).map_err(|m| anyhow::anyhow!(m))?;
-    Ok(base64::engine::general_purpose::STANDARD.encode(&png))
-}
-
-/// [`topology_svg`] over the map image `b64` from [`map_image`].
-pub fn topology_svg_over(map: &OccupancyMap, b64: &str, topo: &TopologicalMap) -> Result<String> {
-    let (w, h) = (map.width as f64, map.height as f64);
-    let res = map.resolution_m;
-    let map_from_world = map.origin.inverse();
-    let to_svg = |p: Point2| -> (f64, f64) {
-        let local = map_from_world.transform_point(p);
-        (local.x / res, h - local.y / res)
-    };
-    let mut s = String::new();
-    use std::fmt::Write as _;
-    let stroke = (w.max(h) / 400.0).max(1.0);
-    writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}">"#
-    )?;
-    writeln!(
-        s,
-        r#"<image width="{w}" height="{h}" href="data:image/png;base64,{b64}" style="image-rendering:pixelated"/>"#
-    )?;
-    for r in &topo.rooms {
-        let (cr, cg, cb) = room_colour(r.id);
-        let pts: Vec<String> = r
-            .polygon
-            .vertices
-            .iter()
-            .map(|&p| {
-                let (x, y) = to_svg(p);
-                format!("{x:.1},{y:.1}")
-            })
-            .collect();
-        writeln!(
-            s,
-            r#"<polygon points="{}" fill="rgb({cr},{cg},{cb})" fill-opacity="0.35" stroke="rgb({cr},{cg},{cb})" stroke-width="{stroke:.1}"/>"#,
-            pts.join(" ")
-        )?;
-        if r.is_rectangular {
-            let pts: Vec<String> = r
-                .rectangle
-                .polygon()
-                .vertices
-                .iter()
-                .map(|&p| {
-                    let (x, y) = to_svg(p);
-                    format!("{x:.1},{y:.1}")
-                })
-                .collect();
-            writeln!(
-                s,
-                r#"<polygon points="{}" fill="none" stroke="rgb(40,40,40)" stroke-dasharray="{:.1}" stroke-width="{:.1}"/>"#,
-                pts.join(" "),
-                3.0 * stroke,
-                stroke * 0.6
-            )?;
-        }
-    }
-    let centroid_of = |id: u32| {
-        topo.rooms
-            .iter()
-            .find(|r| r.id == id)
-            .map(|r| to_svg(r.centroid))
-    };
-    for d in &topo.doors {
-        let (ax, ay) = to_svg(d.segment.a);
-        let (bx, by) = to_svg(d.segment.b);
-        let (mx, my) = ((ax + bx) / 2.0, (ay + by) / 2.0);
-        for room in d.rooms {
-            if let Some((cx, cy)) = centroid_of(room) {
-                writeln!(
-                    s,
-                    r#"<line x1="{cx:.1}" y1="{cy:.1}" x2="{mx:.1}" y2="{my:.1}" stroke="rgb(30,60,160)" stroke-width="{stroke:.1}"/>"#
-                )?;
-            }
-        }
-        writeln!(
-            s,
-            r#"<line x1="{ax:.1}" y1="{ay:.1}" x2="{bx:.1}" y2="{by:.1}" stroke="rgb(220,30,30)" stroke-width="{:.1}"/>"#,
-            2.0 * stroke
-        )?;
-    }
-    for r in &topo.rooms {
-        let (cx, cy) = to_svg(r.centroid);
-        writeln!(
-            s,
-            r#"<circle cx="{cx:.1}" cy="{cy:.1}" r="{:.1}" fill="rgb(30,60,160)"/><text x="{cx:.1}" y="{:.1}" font-size="{:.1}" font-family="sans-serif" text-anchor="middle" fill="white">{}</text>"#,
-            4.0 * stroke,
-            cy + 1.5 * stroke,
-            4.0 * stroke,
-            r.id
-        )?;
-    }
-    writeln!(s, "</svg>")?;
-    Ok(s)
 }
 
 /// Writes a text file atomically.

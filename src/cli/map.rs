@@ -3,10 +3,10 @@
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use hybridmap::map_out::write_outputs;
-use hybridmap::report::report_html;
 use hybridmap::run_dir;
 use hybridmap_eval::{MapEvaluation, evaluate_map};
 use hybridmap_pipeline::{HybridRun, MapConfig};
+use hybridmap_render::report_html;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

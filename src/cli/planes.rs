@@ -4,9 +4,9 @@ use anyhow::{Context, Result};
 use hybridmap::planes_out::{OUTPUT_FILES, write_outputs};
 use hybridmap::run_dir::load_stop_truth;
 use hybridmap::scan_input::{InputOptions, is_index, load_scans};
-use hybridmap_eval::plane_map::evaluate;
+use hybridmap_eval::plane_map::{Evaluation, evaluate};
 use hybridmap_formats::write_atomically;
-use hybridmap_planes::{PlaneLabel, PlanesConfig, pipeline};
+use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -104,11 +104,27 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let write_s = t.elapsed().as_secs_f64();
 
+    print_summary(loaded.len(), &set, &map, evaluation.as_ref());
     println!(
-        "input        {} scans, {} points",
-        loaded.len(),
-        set.points.len()
+        "time         load {:.3} s, extract {:.3} s, write {:.3} s",
+        load_s, extract_s, write_s
     );
+    if args.timings {
+        for (step, s) in &map.stats.step_s {
+            println!("  {:>8.1} ms  {step}", s * 1e3);
+        }
+    }
+    println!(
+        "written      {} ({})",
+        args.out.display(),
+        OUTPUT_FILES.join(", ")
+    );
+    Ok(())
+}
+
+/// Prints what the planes are: their labels, up, the room and the scores when evaluated.
+fn print_summary(scans: usize, set: &ScanSet, map: &PlaneMap, evaluation: Option<&Evaluation>) {
+    println!("input        {} scans, {} points", scans, set.points.len());
     println!(
         "planes       {} ({} points on planes)",
         map.planes.len(),
@@ -150,7 +166,7 @@ pub fn run(args: &Args) -> Result<()> {
         ),
         None => println!("room         no rectangle"),
     }
-    if let Some(e) = &evaluation {
+    if let Some(e) = evaluation {
         println!(
             "detection    precision {:.3}, recall {:.3} ({} correct of {} found, {} true; planes of >= {} points)",
             e.detection.precision,
@@ -171,19 +187,4 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
     }
-    println!(
-        "time         load {:.3} s, extract {:.3} s, write {:.3} s",
-        load_s, extract_s, write_s
-    );
-    if args.timings {
-        for (step, s) in &map.stats.step_s {
-            println!("  {:>8.1} ms  {step}", s * 1e3);
-        }
-    }
-    println!(
-        "written      {} ({})",
-        args.out.display(),
-        OUTPUT_FILES.join(", ")
-    );
-    Ok(())
 }

@@ -1,11 +1,10 @@
 //! `hybridmap rooms`: room segmentation of an occupancy map into the topological graph.
 
 use anyhow::{Context, Result};
-use hybridmap::topology_out::{
-    map_image, read_input_map, rooms_png, topology_json, topology_svg_over, write_text,
-};
+use hybridmap::topology_out::{read_input_map, rooms_png, topology_json, write_text};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_pipeline::occupancy::free_space_of;
+use hybridmap_render::{map_image, topology_svg_over};
 use hybridmap_topology::graph::{TopologyConfig, graph_of};
 use hybridmap_topology::room_segmentation::segment_rooms;
 use std::path::PathBuf;

@@ -3,9 +3,9 @@
 //! stop's planes from above, and, for a simulated run, the errors against the truth and the
 //! time of each stage.
 
-use crate::planes_out::label_colour;
-use crate::topology_out::topology_svg;
-use anyhow::Result;
+use crate::RenderError;
+use crate::colours::label_colour;
+use crate::topology_svg::topology_svg;
 use base64::Engine;
 use hybridmap_eval::MapEvaluation;
 use hybridmap_formats::map_server::OccupancyMap;
@@ -20,7 +20,7 @@ fn escape(text: &str) -> String {
         .replace('>', "&gt;")
 }
 
-fn png_data_uri(width: usize, height: usize, rgb: Vec<u8>) -> Result<String> {
+fn png_data_uri(width: usize, height: usize, rgb: Vec<u8>) -> Result<String, RenderError> {
     let mut png = Vec::new();
     let encoder = image::codecs::png::PngEncoder::new(&mut png);
     image::ImageEncoder::write_image(
@@ -29,7 +29,8 @@ fn png_data_uri(width: usize, height: usize, rgb: Vec<u8>) -> Result<String> {
         width as u32,
         height as u32,
         image::ExtendedColorType::Rgb8,
-    )?;
+    )
+    .map_err(|e| RenderError::Image(e.to_string()))?;
     Ok(format!(
         "data:image/png;base64,{}",
         base64::engine::general_purpose::STANDARD.encode(&png)
@@ -141,8 +142,27 @@ fn row(s: &mut String, cells: &[String]) {
     s.push_str("</tr>\n");
 }
 
+/// The figures against the truth, 2D alone beside hybrid, and each room's IoU.
 fn evaluation_table(s: &mut String, e: &MapEvaluation) {
     s.push_str("<h2>Against the truth</h2>\n<table>\n<tr><th>measure</th><th>2D alone</th><th>hybrid</th><th>target</th></tr>\n");
+    topology_rows(s, e);
+    feature_rows(s, e);
+    s.push_str("</table>\n<h3>Rooms</h3>\n<table>\n<tr><th>room</th><th>IoU 2D alone</th><th>IoU hybrid</th></tr>\n");
+    for (a, b) in e.topology_2d.rooms.iter().zip(&e.topology.rooms) {
+        row(
+            s,
+            &[
+                escape(&a.name),
+                format!("{:.3}", a.iou),
+                format!("{:.3}", b.iou),
+            ],
+        );
+    }
+    s.push_str("</table>\n");
+}
+
+/// The rows of the pose, the rooms, the doors and the rectangles.
+fn topology_rows(s: &mut String, e: &MapEvaluation) {
     row(
         s,
         &[
@@ -201,6 +221,10 @@ fn evaluation_table(s: &mut String, e: &MapEvaluation) {
             "&ge; 0.9".into(),
         ],
     );
+}
+
+/// The rows of the walls, the table tops, the planes and the people.
+fn feature_rows(s: &mut String, e: &MapEvaluation) {
     row(
         s,
         &[
@@ -255,18 +279,6 @@ fn evaluation_table(s: &mut String, e: &MapEvaluation) {
             "0 left".into(),
         ],
     );
-    s.push_str("</table>\n<h3>Rooms</h3>\n<table>\n<tr><th>room</th><th>IoU 2D alone</th><th>IoU hybrid</th></tr>\n");
-    for (a, b) in e.topology_2d.rooms.iter().zip(&e.topology.rooms) {
-        row(
-            s,
-            &[
-                escape(&a.name),
-                format!("{:.3}", a.iou),
-                format!("{:.3}", b.iou),
-            ],
-        );
-    }
-    s.push_str("</table>\n");
 }
 
 /// The report of a pipeline run.
@@ -274,7 +286,7 @@ pub fn report_html(
     run_name: &str,
     run: &HybridRun,
     evaluation: Option<&MapEvaluation>,
-) -> Result<String> {
+) -> Result<String, RenderError> {
     let mut s = String::new();
     let _ = write!(
         s,
@@ -310,7 +322,17 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
     if let Some(e) = evaluation {
         evaluation_table(&mut s, e);
     }
+    grid_maps(&mut s, run)?;
+    topological_maps(&mut s, run)?;
+    stop_planes(&mut s, run);
+    places_table(&mut s, run);
+    timing_table(&mut s, run);
+    s.push_str("</body></html>\n");
+    Ok(s)
+}
 
+/// The planar and the hybrid grid side by side.
+fn grid_maps(s: &mut String, run: &HybridRun) -> Result<(), RenderError> {
     s.push_str("<h2>Grid maps</h2>\n<div class=\"pair\">\n");
     let (w, h) = (run.map_2d.width, run.map_2d.height);
     let _ = writeln!(
@@ -326,7 +348,11 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
         "<figure><img alt=\"hybrid grid\" src=\"{}\"><figcaption>The hybrid grid<span class=\"key\"><span style=\"background:rgb(220,30,30)\"></span>3D walls<span style=\"background:rgb(240,150,30)\"></span>3D obstacles<span style=\"background:rgb(120,190,240)\"></span>rejected (seen through)</span></figcaption></figure>\n</div>\n",
         png_data_uri(w, h, hybrid_rgb(&run.hybrid))?
     );
+    Ok(())
+}
 
+/// The 2D-only and the hybrid topological maps side by side.
+fn topological_maps(s: &mut String, run: &HybridRun) -> Result<(), RenderError> {
     s.push_str("<h2>Topological maps</h2>\n<div class=\"pair\">\n");
     let _ = writeln!(
         s,
@@ -338,7 +364,11 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
         "<figure>{}<figcaption>Hybrid: rectangles refined by the 3D walls</figcaption></figure>\n</div>\n",
         topology_svg(&run.map_hybrid, &run.topology)?
     );
+    Ok(())
+}
 
+/// Each stop's planes from above, with the labels' key.
+fn stop_planes(s: &mut String, run: &HybridRun) {
     s.push_str("<h2>Planes of each stop, from above</h2>\n<p class=\"key\">");
     for label in [
         hybridmap_planes::PlaneLabel::Floor,
@@ -373,11 +403,14 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
         );
     }
     s.push_str("</div>\n");
+}
 
+/// The table tops and shelves.
+fn places_table(s: &mut String, run: &HybridRun) {
     s.push_str("<h2>Places</h2>\n<table>\n<tr><th>kind</th><th>room</th><th>height</th><th>area</th><th>centre</th></tr>\n");
     for p in &run.places {
         row(
-            &mut s,
+            s,
             &[
                 format!("{:?}", p.kind),
                 p.room.map_or("-".into(), |r| r.to_string()),
@@ -388,13 +421,15 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
         );
     }
     s.push_str("</table>\n");
+}
 
+/// The wall time of each stage.
+fn timing_table(s: &mut String, run: &HybridRun) {
     s.push_str("<h2>Time per stage</h2>\n<table>\n<tr><th>stage</th><th>seconds</th></tr>\n");
     for (name, secs) in &run.stage_s {
-        row(&mut s, &[(*name).into(), format!("{secs:.3}")]);
+        row(s, &[(*name).into(), format!("{secs:.3}")]);
     }
     let total: f64 = run.stage_s.iter().map(|(_, t)| t).sum();
-    row(&mut s, &["total".into(), format!("{total:.3}")]);
-    s.push_str("</table>\n</body></html>\n");
-    Ok(s)
+    row(s, &["total".into(), format!("{total:.3}")]);
+    s.push_str("</table>\n");
 }
