@@ -154,282 +154,27 @@ impl World {
 
     /// Builds the geometry of a description, checking it for consistency.
     pub fn build(desc: &WorldDescription, source_name: &str) -> Result<World, WorldError> {
-        let invalid = |what: String, message: String| WorldError::Invalid {
-            source_name: source_name.to_string(),
-            what,
-            message,
-        };
+        let check = Check { source_name };
         let mut builder = Builder::default();
-
-        // Rooms: floors and ceilings.
-        let mut rooms = Vec::new();
-        for (i, r) in desc.rooms.iter().enumerate() {
-            let polygon = Polygon2::new(r.polygon.iter().copied().map(p2).collect());
-            if polygon.vertices.len() < 3 || polygon.area() < 1e-6 {
-                return Err(invalid(
-                    format!("rooms[{i}] ({})", r.name),
-                    "the polygon needs at least 3 vertices and a non-zero area".into(),
-                ));
-            }
-            if rooms.iter().any(|o: &Room| o.name == r.name) {
-                return Err(invalid(
-                    format!("rooms[{i}]"),
-                    format!("the name '{}' is used twice", r.name),
-                ));
-            }
-            let floor_z_m = r.floor_z_m.unwrap_or(desc.floor_z_m);
-            let ceiling_z_m = r.ceiling_z_m.unwrap_or(desc.ceiling_z_m);
-            if ceiling_z_m <= floor_z_m + 0.5 {
-                return Err(invalid(
-                    format!("rooms[{i}] ({})", r.name),
-                    "the ceiling must be at least 0.5 m above the floor".into(),
-                ));
-            }
-            rooms.push(Room {
-                id: i as u32 + 1,
-                name: r.name.clone(),
-                kind: r.kind.clone(),
-                polygon,
-                floor_z_m,
-                ceiling_z_m,
-                scan_stops: r.scan_stops.iter().copied().map(p2).collect(),
-            });
-        }
-        for room in &rooms {
-            for (z, normal, label) in [
-                (room.floor_z_m, 1.0, SurfaceLabel::Floor),
-                (room.ceiling_z_m, -1.0, SurfaceLabel::Ceiling),
-            ] {
-                let v: Vec<Point3> = room
-                    .polygon
-                    .vertices
-                    .iter()
-                    .map(|p| Point3::new(p.x, p.y, z))
-                    .collect();
-                let triangles = triangulate(&room.polygon.vertices)
-                    .into_iter()
-                    .map(|t| [v[t[0]], v[t[1]], v[t[2]]])
-                    .collect();
-                let normal = Vector3::z() * normal;
-                builder.add(
-                    Face {
-                        polygon: orient(v, &normal),
-                        normal,
-                        triangles,
-                        label,
-                        room: Some(room.id),
-                    },
-                    None,
-                );
-            }
-        }
-        let floor_z_m = rooms
-            .iter()
-            .map(|r| r.floor_z_m)
-            .fold(f64::INFINITY, f64::min);
-        let ceiling_z_m = rooms
-            .iter()
-            .map(|r| r.ceiling_z_m)
-            .fold(f64::NEG_INFINITY, f64::max);
-        if rooms.is_empty() {
-            return Err(invalid(
-                "rooms".into(),
-                "a world needs at least one room".into(),
-            ));
-        }
-
-        // Walls, with their gaps.
-        let mut walls = Vec::new();
-        for (i, w) in desc.walls.iter().enumerate() {
-            let thickness_m = w.thickness_m.unwrap_or(desc.wall_thickness_m);
-            let centre = Segment2::new(p2(w.from), p2(w.to));
-            if centre.length() < 1e-6 || thickness_m <= 0.0 {
-                return Err(invalid(
-                    format!("walls[{i}]"),
-                    "a wall needs a non-zero length and thickness".into(),
-                ));
-            }
-            let d = centre.direction() * (thickness_m / 2.0);
-            walls.push(WallBox {
-                centre: Segment2::new(centre.a - d, centre.b + d),
-                thickness_m,
-            });
-        }
+        let rooms = rooms(desc, &check)?;
+        builder.add_floors_and_ceilings(&rooms);
+        let (floor_z_m, ceiling_z_m) = z_range(&rooms, &check)?;
+        let walls = walls(desc, &check)?;
         let room_polys: Vec<(u32, Polygon2)> =
             rooms.iter().map(|r| (r.id, r.polygon.clone())).collect();
-        let room_at = |p: &Point2| {
-            room_polys
-                .iter()
-                .find(|(_, poly)| poly.contains(p))
-                .map(|(id, _)| *id)
-        };
-        let mut gaps: Vec<Vec<Gap>> = vec![Vec::new(); walls.len()];
-        let mut doors = Vec::new();
-        for (i, d) in desc.doors.iter().enumerate() {
-            let what = || format!("doors[{i}] at ({}, {})", d.center[0], d.center[1]);
-            let c = p2(d.center);
-            let is_opening = match d.kind.as_str() {
-                "door" => false,
-                "opening" => true,
-                other => {
-                    return Err(invalid(
-                        what(),
-                        format!("kind '{other}' is neither 'door' nor 'opening'"),
-                    ));
-                }
-            };
-            if d.width_m <= 0.0 || (!is_opening && d.height_m <= 0.0) {
-                return Err(invalid(what(), "width and height must be positive".into()));
-            }
-            let wall_index = walls
-                .iter()
-                .position(|w| w.centre.distance_to_point(&c) < 1e-3 + w.thickness_m / 4.0)
-                .ok_or_else(|| {
-                    invalid(what(), "the centre lies on no wall's centre line".into())
-                })?;
-            let wall = walls[wall_index];
-            let s = wall.centre.closest_parameter(&c) * wall.centre.length();
-            let (s0, s1) = (s - d.width_m / 2.0, s + d.width_m / 2.0);
-            if s0 < wall.thickness_m || s1 > wall.centre.length() - wall.thickness_m {
-                return Err(invalid(
-                    what(),
-                    "the gap does not fit inside its wall".into(),
-                ));
-            }
-            let height_m = if is_opening {
-                None
-            } else {
-                Some(floor_z_m + d.height_m)
-            };
-            gaps[wall_index].push(Gap { s0, s1, height_m });
-            let dir = wall.centre.direction();
-            let normal =
-                hybridmap_geometry::Vector2::new(-dir.y, dir.x) * (wall.thickness_m / 2.0 + 0.3);
-            let sides = [room_at(&(c + normal)), room_at(&(c - normal))];
-            let [Some(a), Some(b)] = sides else {
-                return Err(invalid(
-                    what(),
-                    "a door must lead from one room into another; a side lies in no room".into(),
-                ));
-            };
-            if a == b {
-                return Err(invalid(what(), "both sides lie in the same room".into()));
-            }
-            doors.push(Door {
-                id: i as u32 + 1,
-                segment: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
-                width_m: d.width_m,
-                height_m: height_m.unwrap_or(ceiling_z_m) - floor_z_m,
-                is_opening,
-                rooms: [a.min(b), a.max(b)],
-            });
-        }
-        let ctx = WallContext {
-            walls: &walls,
-            rooms: &room_polys,
-            z_range: (floor_z_m, ceiling_z_m),
-        };
-        for (i, wall) in walls.iter().enumerate() {
-            for face in ctx.faces(i, &gaps[i]) {
-                builder.add(face, None);
-            }
-            // Obstacles: the solid stretches between gaps.
-            let mut sorted = gaps[i].clone();
-            sorted.sort_by(|a, b| a.s0.total_cmp(&b.s0));
-            let mut s = 0.0;
-            let dir = wall.centre.direction();
-            let solid = |s0: f64, s1: f64, z_min_m: f64, builder: &mut Builder| {
-                if s1 > s0 {
-                    let piece = WallBox {
-                        centre: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
-                        thickness_m: wall.thickness_m,
-                    };
-                    builder.obstacles.push(Obstacle {
-                        footprint: piece.footprint(),
-                        z_min_m,
-                        z_max_m: ceiling_z_m,
-                    });
-                }
-            };
-            for g in &sorted {
-                solid(s, g.s0, floor_z_m, &mut builder);
-                if let Some(h) = g.height_m {
-                    solid(g.s0, g.s1, h, &mut builder);
-                }
-                s = g.s1;
-            }
-            solid(s, wall.centre.length(), floor_z_m, &mut builder);
-        }
-
-        // Furniture.
-        let mut furniture = Vec::new();
-        for (i, f) in desc.furniture.iter().enumerate() {
-            let at = p2(f.at);
-            let room = rooms.iter().find(|r| r.polygon.contains(&at));
-            let Some(room) = room else {
-                return Err(invalid(
-                    format!(
-                        "furniture[{i}] ({:?} at ({}, {}))",
-                        f.kind, f.at[0], f.at[1]
-                    ),
-                    "it stands in no room".into(),
-                ));
-            };
-            if let Some(size) = f.size {
-                if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                    return Err(invalid(
-                        format!("furniture[{i}]"),
-                        "every size must be positive".into(),
-                    ));
-                }
-            }
-            let pose = Pose2::new(at.x, at.y, f.yaw_deg.to_radians());
-            for part in furniture::parts(f, i, room.ceiling_z_m - room.floor_z_m) {
-                builder.add_box(&part, &pose, room, i);
-            }
-            furniture.push(Furniture {
-                kind: f.kind,
-                world_from_furniture: pose,
-                room: Some(room.id),
-            });
-        }
-
-        let mut people = Vec::new();
-        for (i, p) in desc.people.iter().enumerate() {
-            if p.path.len() < 2 || p.speed_m_s <= 0.0 {
-                return Err(invalid(
-                    format!("people[{i}]"),
-                    "a person needs a path of at least two points and a positive speed".into(),
-                ));
-            }
-            people.push(Person {
-                path: p.path.iter().copied().map(p2).collect(),
-                speed_m_s: p.speed_m_s,
-                phase_s: p.phase_s,
-            });
-        }
-        let start = desc
-            .start
-            .map(|s| Pose2::new(s[0], s[1], s[2].to_radians()));
-        if let Some(s) = start {
-            if room_at(&s.translation()).is_none() {
-                return Err(invalid(
-                    "start".into(),
-                    format!("({}, {}) lies in no room", s.x, s.y),
-                ));
-            }
-        }
-        let mut tour = Vec::new();
-        for (i, w) in desc.tour.iter().enumerate() {
-            let p = p2(w.at);
-            if room_at(&p).is_none() {
-                return Err(invalid(
-                    format!("tour[{i}]"),
-                    format!("({}, {}) lies in no room", p.x, p.y),
-                ));
-            }
-            tour.push((p, w.scan));
-        }
+        let (doors, gaps) = doors(desc, &walls, &room_polys, (floor_z_m, ceiling_z_m), &check)?;
+        builder.add_walls(
+            &WallContext {
+                walls: &walls,
+                rooms: &room_polys,
+                z_range: (floor_z_m, ceiling_z_m),
+            },
+            &gaps,
+        );
+        let furniture = furniture(desc, &rooms, &mut builder, &check)?;
+        let people = people(desc, &check)?;
+        let start = start(desc, &room_polys, &check)?;
+        let tour = tour(desc, &room_polys, &check)?;
         Ok(World {
             tour,
             coverage_spacing_m: None,
@@ -458,6 +203,276 @@ impl World {
     }
 }
 
+/// Makes the errors of one world file.
+struct Check<'a> {
+    source_name: &'a str,
+}
+
+impl Check<'_> {
+    fn invalid(&self, what: String, message: String) -> WorldError {
+        WorldError::Invalid {
+            source_name: self.source_name.to_string(),
+            what,
+            message,
+        }
+    }
+}
+
+/// The id of the room (of `(id, polygon)`) containing a point, if any.
+fn room_at(room_polys: &[(u32, Polygon2)], p: &Point2) -> Option<u32> {
+    room_polys
+        .iter()
+        .find(|(_, poly)| poly.contains(p))
+        .map(|(id, _)| *id)
+}
+
+/// The rooms of a description, checked, ids 1.. in order.
+fn rooms(desc: &WorldDescription, check: &Check) -> Result<Vec<Room>, WorldError> {
+    let mut rooms = Vec::new();
+    for (i, r) in desc.rooms.iter().enumerate() {
+        let polygon = Polygon2::new(r.polygon.iter().copied().map(p2).collect());
+        if polygon.vertices.len() < 3 || polygon.area() < 1e-6 {
+            return Err(check.invalid(
+                format!("rooms[{i}] ({})", r.name),
+                "the polygon needs at least 3 vertices and a non-zero area".into(),
+            ));
+        }
+        if rooms.iter().any(|o: &Room| o.name == r.name) {
+            return Err(check.invalid(
+                format!("rooms[{i}]"),
+                format!("the name '{}' is used twice", r.name),
+            ));
+        }
+        let floor_z_m = r.floor_z_m.unwrap_or(desc.floor_z_m);
+        let ceiling_z_m = r.ceiling_z_m.unwrap_or(desc.ceiling_z_m);
+        if ceiling_z_m <= floor_z_m + 0.5 {
+            return Err(check.invalid(
+                format!("rooms[{i}] ({})", r.name),
+                "the ceiling must be at least 0.5 m above the floor".into(),
+            ));
+        }
+        rooms.push(Room {
+            id: i as u32 + 1,
+            name: r.name.clone(),
+            kind: r.kind.clone(),
+            polygon,
+            floor_z_m,
+            ceiling_z_m,
+            scan_stops: r.scan_stops.iter().copied().map(p2).collect(),
+        });
+    }
+    Ok(rooms)
+}
+
+/// The lowest floor and the highest ceiling of the rooms; an error without rooms.
+fn z_range(rooms: &[Room], check: &Check) -> Result<(f64, f64), WorldError> {
+    let floor_z_m = rooms
+        .iter()
+        .map(|r| r.floor_z_m)
+        .fold(f64::INFINITY, f64::min);
+    let ceiling_z_m = rooms
+        .iter()
+        .map(|r| r.ceiling_z_m)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if rooms.is_empty() {
+        return Err(check.invalid("rooms".into(), "a world needs at least one room".into()));
+    }
+    Ok((floor_z_m, ceiling_z_m))
+}
+
+/// The walls of a description as boxes, extended by half their thickness at both ends.
+fn walls(desc: &WorldDescription, check: &Check) -> Result<Vec<WallBox>, WorldError> {
+    let mut walls = Vec::new();
+    for (i, w) in desc.walls.iter().enumerate() {
+        let thickness_m = w.thickness_m.unwrap_or(desc.wall_thickness_m);
+        let centre = Segment2::new(p2(w.from), p2(w.to));
+        if centre.length() < 1e-6 || thickness_m <= 0.0 {
+            return Err(check.invalid(
+                format!("walls[{i}]"),
+                "a wall needs a non-zero length and thickness".into(),
+            ));
+        }
+        let d = centre.direction() * (thickness_m / 2.0);
+        walls.push(WallBox {
+            centre: Segment2::new(centre.a - d, centre.b + d),
+            thickness_m,
+        });
+    }
+    Ok(walls)
+}
+
+/// The doors of a description, checked, and the gaps they cut into each wall.
+fn doors(
+    desc: &WorldDescription,
+    walls: &[WallBox],
+    room_polys: &[(u32, Polygon2)],
+    (floor_z_m, ceiling_z_m): (f64, f64),
+    check: &Check,
+) -> Result<(Vec<Door>, Vec<Vec<Gap>>), WorldError> {
+    let mut gaps: Vec<Vec<Gap>> = vec![Vec::new(); walls.len()];
+    let mut doors = Vec::new();
+    for (i, d) in desc.doors.iter().enumerate() {
+        let what = || format!("doors[{i}] at ({}, {})", d.center[0], d.center[1]);
+        let c = p2(d.center);
+        let is_opening = match d.kind.as_str() {
+            "door" => false,
+            "opening" => true,
+            other => {
+                return Err(check.invalid(
+                    what(),
+                    format!("kind '{other}' is neither 'door' nor 'opening'"),
+                ));
+            }
+        };
+        if d.width_m <= 0.0 || (!is_opening && d.height_m <= 0.0) {
+            return Err(check.invalid(what(), "width and height must be positive".into()));
+        }
+        let wall_index = walls
+            .iter()
+            .position(|w| w.centre.distance_to_point(&c) < 1e-3 + w.thickness_m / 4.0)
+            .ok_or_else(|| {
+                check.invalid(what(), "the centre lies on no wall's centre line".into())
+            })?;
+        let wall = walls[wall_index];
+        let s = wall.centre.closest_parameter(&c) * wall.centre.length();
+        let (s0, s1) = (s - d.width_m / 2.0, s + d.width_m / 2.0);
+        if s0 < wall.thickness_m || s1 > wall.centre.length() - wall.thickness_m {
+            return Err(check.invalid(what(), "the gap does not fit inside its wall".into()));
+        }
+        let height_m = if is_opening {
+            None
+        } else {
+            Some(floor_z_m + d.height_m)
+        };
+        gaps[wall_index].push(Gap { s0, s1, height_m });
+        let dir = wall.centre.direction();
+        let normal =
+            hybridmap_geometry::Vector2::new(-dir.y, dir.x) * (wall.thickness_m / 2.0 + 0.3);
+        let sides = [
+            room_at(room_polys, &(c + normal)),
+            room_at(room_polys, &(c - normal)),
+        ];
+        let [Some(a), Some(b)] = sides else {
+            return Err(check.invalid(
+                what(),
+                "a door must lead from one room into another; a side lies in no room".into(),
+            ));
+        };
+        if a == b {
+            return Err(check.invalid(what(), "both sides lie in the same room".into()));
+        }
+        doors.push(Door {
+            id: i as u32 + 1,
+            segment: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
+            width_m: d.width_m,
+            height_m: height_m.unwrap_or(ceiling_z_m) - floor_z_m,
+            is_opening,
+            rooms: [a.min(b), a.max(b)],
+        });
+    }
+    Ok((doors, gaps))
+}
+
+/// The furniture of a description, checked; adds the surfaces and obstacles of its parts.
+fn furniture(
+    desc: &WorldDescription,
+    rooms: &[Room],
+    builder: &mut Builder,
+    check: &Check,
+) -> Result<Vec<Furniture>, WorldError> {
+    let mut furniture = Vec::new();
+    for (i, f) in desc.furniture.iter().enumerate() {
+        let at = p2(f.at);
+        let room = rooms.iter().find(|r| r.polygon.contains(&at));
+        let Some(room) = room else {
+            return Err(check.invalid(
+                format!(
+                    "furniture[{i}] ({:?} at ({}, {}))",
+                    f.kind, f.at[0], f.at[1]
+                ),
+                "it stands in no room".into(),
+            ));
+        };
+        if let Some(size) = f.size {
+            if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(check.invalid(
+                    format!("furniture[{i}]"),
+                    "every size must be positive".into(),
+                ));
+            }
+        }
+        let pose = Pose2::new(at.x, at.y, f.yaw_deg.to_radians());
+        for part in furniture::parts(f, i, room.ceiling_z_m - room.floor_z_m) {
+            builder.add_box(&part, &pose, room, i);
+        }
+        furniture.push(Furniture {
+            kind: f.kind,
+            world_from_furniture: pose,
+            room: Some(room.id),
+        });
+    }
+    Ok(furniture)
+}
+
+/// The people of a description, checked.
+fn people(desc: &WorldDescription, check: &Check) -> Result<Vec<Person>, WorldError> {
+    let mut people = Vec::new();
+    for (i, p) in desc.people.iter().enumerate() {
+        if p.path.len() < 2 || p.speed_m_s <= 0.0 {
+            return Err(check.invalid(
+                format!("people[{i}]"),
+                "a person needs a path of at least two points and a positive speed".into(),
+            ));
+        }
+        people.push(Person {
+            path: p.path.iter().copied().map(p2).collect(),
+            speed_m_s: p.speed_m_s,
+            phase_s: p.phase_s,
+        });
+    }
+    Ok(people)
+}
+
+/// The start pose of a description, if any, checked to lie in a room.
+fn start(
+    desc: &WorldDescription,
+    room_polys: &[(u32, Polygon2)],
+    check: &Check,
+) -> Result<Option<Pose2>, WorldError> {
+    let start = desc
+        .start
+        .map(|s| Pose2::new(s[0], s[1], s[2].to_radians()));
+    if let Some(s) = start {
+        if room_at(room_polys, &s.translation()).is_none() {
+            return Err(check.invalid(
+                "start".into(),
+                format!("({}, {}) lies in no room", s.x, s.y),
+            ));
+        }
+    }
+    Ok(start)
+}
+
+/// The explicit tour of a description, each waypoint checked to lie in a room.
+fn tour(
+    desc: &WorldDescription,
+    room_polys: &[(u32, Polygon2)],
+    check: &Check,
+) -> Result<Vec<(Point2, bool)>, WorldError> {
+    let mut tour = Vec::new();
+    for (i, w) in desc.tour.iter().enumerate() {
+        let p = p2(w.at);
+        if room_at(room_polys, &p).is_none() {
+            return Err(check.invalid(
+                format!("tour[{i}]"),
+                format!("({}, {}) lies in no room", p.x, p.y),
+            ));
+        }
+        tour.push((p, w.scan));
+    }
+    Ok(tour)
+}
+
 #[derive(Default)]
 struct Builder {
     surfaces: Vec<Surface>,
@@ -466,6 +481,75 @@ struct Builder {
 }
 
 impl Builder {
+    /// Adds the floor and the ceiling of every room.
+    fn add_floors_and_ceilings(&mut self, rooms: &[Room]) {
+        for room in rooms {
+            for (z, normal, label) in [
+                (room.floor_z_m, 1.0, SurfaceLabel::Floor),
+                (room.ceiling_z_m, -1.0, SurfaceLabel::Ceiling),
+            ] {
+                let v: Vec<Point3> = room
+                    .polygon
+                    .vertices
+                    .iter()
+                    .map(|p| Point3::new(p.x, p.y, z))
+                    .collect();
+                let triangles = triangulate(&room.polygon.vertices)
+                    .into_iter()
+                    .map(|t| [v[t[0]], v[t[1]], v[t[2]]])
+                    .collect();
+                let normal = Vector3::z() * normal;
+                self.add(
+                    Face {
+                        polygon: orient(v, &normal),
+                        normal,
+                        triangles,
+                        label,
+                        room: Some(room.id),
+                    },
+                    None,
+                );
+            }
+        }
+    }
+
+    /// Adds the faces of every wall, cut at its gaps, and the obstacles of its solid
+    /// stretches between the gaps.
+    fn add_walls(&mut self, ctx: &WallContext, gaps: &[Vec<Gap>]) {
+        let (floor_z_m, ceiling_z_m) = ctx.z_range;
+        for (i, wall) in ctx.walls.iter().enumerate() {
+            for face in ctx.faces(i, &gaps[i]) {
+                self.add(face, None);
+            }
+            // Obstacles: the solid stretches between gaps.
+            let mut sorted = gaps[i].clone();
+            sorted.sort_by(|a, b| a.s0.total_cmp(&b.s0));
+            let mut s = 0.0;
+            let dir = wall.centre.direction();
+            let solid = |s0: f64, s1: f64, z_min_m: f64, builder: &mut Builder| {
+                if s1 > s0 {
+                    let piece = WallBox {
+                        centre: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
+                        thickness_m: wall.thickness_m,
+                    };
+                    builder.obstacles.push(Obstacle {
+                        footprint: piece.footprint(),
+                        z_min_m,
+                        z_max_m: ceiling_z_m,
+                    });
+                }
+            };
+            for g in &sorted {
+                solid(s, g.s0, floor_z_m, self);
+                if let Some(h) = g.height_m {
+                    solid(g.s0, g.s1, h, self);
+                }
+                s = g.s1;
+            }
+            solid(s, wall.centre.length(), floor_z_m, self);
+        }
+    }
+
     fn add(&mut self, face: Face, furniture: Option<usize>) {
         let id = self.surfaces.len() as u32;
         let Some(plane) = face
