@@ -50,162 +50,195 @@ pub fn default_size(kind: FurnitureKind, room_height_m: f64) -> [f64; 3] {
 /// The boxes a piece of furniture is made of. `index` seeds the placement of clutter, so a
 /// world file alone fixes the geometry.
 pub fn parts(desc: &FurnitureDescription, index: usize, room_height_m: f64) -> Vec<BoxPart> {
-    use SurfaceLabel::{Cabinet, Other, Shelf, Table};
-    let [l, d, h] = desc
+    use SurfaceLabel::{Cabinet, Other, Table};
+    let size = desc
         .size
         .unwrap_or_else(|| default_size(desc.kind, room_height_m));
+    let [l, d, h] = size;
     let (hl, hd) = (l / 2.0, d / 2.0);
     let mut parts = Vec::new();
-    let legs = |parts: &mut Vec<BoxPart>, top_z: f64, leg: f64, inset: f64| {
-        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            let cx = sx * (hl - inset - leg / 2.0);
-            let cy = sy * (hd - inset - leg / 2.0);
-            parts.push(BoxPart::new(
-                [cx - leg / 2.0, cy - leg / 2.0, 0.0],
-                [cx + leg / 2.0, cy + leg / 2.0, top_z],
-                Other,
-                Other,
-            ));
-        }
-    };
     match desc.kind {
         FurnitureKind::Table | FurnitureKind::Desk => {
-            let board = 0.03;
-            parts.push(BoxPart::new(
-                [-hl, -hd, h - board],
-                [hl, hd, h],
-                Table,
-                Other,
-            ));
-            legs(&mut parts, h - board, 0.05, 0.04);
-            if desc.kind == FurnitureKind::Desk {
-                // A screen on a stand near the back edge.
-                let y = hd - 0.2;
-                parts.push(BoxPart::new(
-                    [-0.05, y - 0.05, h],
-                    [0.05, y + 0.05, h + 0.1],
-                    Other,
-                    Other,
-                ));
-                parts.push(BoxPart::new(
-                    [-0.3, y - 0.02, h + 0.1],
-                    [0.3, y + 0.02, h + 0.45],
-                    Other,
-                    Other,
-                ));
-            }
+            table(&mut parts, size, desc.kind == FurnitureKind::Desk);
         }
-        FurnitureKind::Chair => {
-            let seat_z = 0.46_f64.min(h * 0.55);
-            parts.push(BoxPart::new(
-                [-hl, -hd, seat_z - 0.04],
-                [hl, hd, seat_z],
-                Other,
-                Other,
-            ));
-            legs(&mut parts, seat_z - 0.04, 0.03, 0.02);
-            parts.push(BoxPart::new(
-                [-hl, hd - 0.03, seat_z],
-                [hl, hd, h],
-                Other,
-                Other,
-            ));
-        }
+        FurnitureKind::Chair => chair(&mut parts, size),
         FurnitureKind::Cabinet | FurnitureKind::Fridge => {
             parts.push(BoxPart::new([-hl, -hd, 0.0], [hl, hd, h], Cabinet, Cabinet));
         }
         FurnitureKind::Sideboard => {
             parts.push(BoxPart::new([-hl, -hd, 0.0], [hl, hd, h], Table, Cabinet));
         }
-        FurnitureKind::Shelf => {
-            let side = 0.02;
-            parts.push(BoxPart::new(
-                [-hl, -hd, 0.0],
-                [-hl + side, hd, h],
-                Other,
-                Other,
-            ));
-            parts.push(BoxPart::new(
-                [hl - side, -hd, 0.0],
-                [hl, hd, h],
-                Other,
-                Other,
-            ));
-            let boards = ((h - 0.1) / 0.38).floor().max(1.0) as usize;
-            for i in 0..=boards {
-                let z = (0.1 + i as f64 * (h - 0.1) / boards as f64).min(h);
-                parts.push(BoxPart::new(
-                    [-hl + side, -hd, z - 0.02],
-                    [hl - side, hd, z],
-                    Shelf,
-                    Other,
-                ));
-            }
-        }
+        FurnitureKind::Shelf => shelf(&mut parts, size),
         FurnitureKind::Workbench => {
-            let board = 0.05;
-            parts.push(BoxPart::new(
-                [-hl, -hd, h - board],
-                [hl, hd, h],
-                Table,
-                Other,
-            ));
-            // Closed body: drawers and a front panel down to the floor.
-            parts.push(BoxPart::new(
-                [-hl + 0.02, -hd + 0.02, 0.0],
-                [hl - 0.02, hd - 0.02, h - board],
-                Other,
-                Cabinet,
-            ));
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_0000 + index as u64);
-            for _ in 0..desc.clutter.unwrap_or(6) {
-                let (sx, sy, sz) = (
-                    rng.random_range(0.08..0.35),
-                    rng.random_range(0.08..0.3),
-                    rng.random_range(0.04..0.3),
-                );
-                let cx =
-                    rng.random_range((-hl + sx / 2.0)..(hl - sx / 2.0).max(-hl + sx / 2.0 + 1e-6));
-                let cy =
-                    rng.random_range((-hd + sy / 2.0)..(hd - sy / 2.0).max(-hd + sy / 2.0 + 1e-6));
-                parts.push(BoxPart::new(
-                    [cx - sx / 2.0, cy - sy / 2.0, h],
-                    [cx + sx / 2.0, cy + sy / 2.0, h + sz],
-                    Other,
-                    Other,
-                ));
-            }
+            workbench(&mut parts, size, index, desc.clutter.unwrap_or(6));
         }
-        FurnitureKind::Kitchenette => {
-            let counter = 0.04;
-            parts.push(BoxPart::new(
-                [-hl, -hd, h - counter],
-                [hl, hd, h],
-                Table,
-                Other,
-            ));
-            parts.push(BoxPart::new(
-                [-hl, -hd + 0.05, 0.0],
-                [hl, hd, h - counter],
-                Cabinet,
-                Cabinet,
-            ));
-            // Wall cabinets above the counter, against the back.
-            let (z0, z1) = (1.45, 2.15_f64.min(room_height_m - 0.05));
-            if z1 > z0 {
-                parts.push(BoxPart::new(
-                    [-hl, hd - 0.35, z0],
-                    [hl, hd, z1],
-                    Cabinet,
-                    Cabinet,
-                ));
-            }
-        }
+        FurnitureKind::Kitchenette => kitchenette(&mut parts, size, room_height_m),
         FurnitureKind::Box => {
             parts.push(BoxPart::new([-hl, -hd, 0.0], [hl, hd, h], Other, Other));
         }
     }
     parts
+}
+
+/// Four square legs of side `leg`, `inset` in from the corners of a `[length, depth]`
+/// footprint, from the floor up to `top_z`.
+fn legs(parts: &mut Vec<BoxPart>, [l, d]: [f64; 2], top_z: f64, leg: f64, inset: f64) {
+    let (hl, hd) = (l / 2.0, d / 2.0);
+    for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        let cx = sx * (hl - inset - leg / 2.0);
+        let cy = sy * (hd - inset - leg / 2.0);
+        parts.push(BoxPart::new(
+            [cx - leg / 2.0, cy - leg / 2.0, 0.0],
+            [cx + leg / 2.0, cy + leg / 2.0, top_z],
+            SurfaceLabel::Other,
+            SurfaceLabel::Other,
+        ));
+    }
+}
+
+/// A table top on four legs; a desk also has a screen on a stand near the back edge.
+fn table(parts: &mut Vec<BoxPart>, [l, d, h]: [f64; 3], with_screen: bool) {
+    use SurfaceLabel::{Other, Table};
+    let (hl, hd) = (l / 2.0, d / 2.0);
+    let board = 0.03;
+    parts.push(BoxPart::new(
+        [-hl, -hd, h - board],
+        [hl, hd, h],
+        Table,
+        Other,
+    ));
+    legs(parts, [l, d], h - board, 0.05, 0.04);
+    if with_screen {
+        // A screen on a stand near the back edge.
+        let y = hd - 0.2;
+        parts.push(BoxPart::new(
+            [-0.05, y - 0.05, h],
+            [0.05, y + 0.05, h + 0.1],
+            Other,
+            Other,
+        ));
+        parts.push(BoxPart::new(
+            [-0.3, y - 0.02, h + 0.1],
+            [0.3, y + 0.02, h + 0.45],
+            Other,
+            Other,
+        ));
+    }
+}
+
+/// A seat on four legs with a backrest.
+fn chair(parts: &mut Vec<BoxPart>, [l, d, h]: [f64; 3]) {
+    use SurfaceLabel::Other;
+    let (hl, hd) = (l / 2.0, d / 2.0);
+    let seat_z = 0.46_f64.min(h * 0.55);
+    parts.push(BoxPart::new(
+        [-hl, -hd, seat_z - 0.04],
+        [hl, hd, seat_z],
+        Other,
+        Other,
+    ));
+    legs(parts, [l, d], seat_z - 0.04, 0.03, 0.02);
+    parts.push(BoxPart::new(
+        [-hl, hd - 0.03, seat_z],
+        [hl, hd, h],
+        Other,
+        Other,
+    ));
+}
+
+/// Two side panels with boards between them, about 0.38 m apart.
+fn shelf(parts: &mut Vec<BoxPart>, [l, d, h]: [f64; 3]) {
+    use SurfaceLabel::{Other, Shelf};
+    let (hl, hd) = (l / 2.0, d / 2.0);
+    let side = 0.02;
+    parts.push(BoxPart::new(
+        [-hl, -hd, 0.0],
+        [-hl + side, hd, h],
+        Other,
+        Other,
+    ));
+    parts.push(BoxPart::new(
+        [hl - side, -hd, 0.0],
+        [hl, hd, h],
+        Other,
+        Other,
+    ));
+    let boards = ((h - 0.1) / 0.38).floor().max(1.0) as usize;
+    for i in 0..=boards {
+        let z = (0.1 + i as f64 * (h - 0.1) / boards as f64).min(h);
+        parts.push(BoxPart::new(
+            [-hl + side, -hd, z - 0.02],
+            [hl - side, hd, z],
+            Shelf,
+            Other,
+        ));
+    }
+}
+
+/// A top on a closed body, with `clutter` boxes on it placed by a generator seeded from
+/// `index`.
+fn workbench(parts: &mut Vec<BoxPart>, [l, d, h]: [f64; 3], index: usize, clutter: usize) {
+    use SurfaceLabel::{Cabinet, Other, Table};
+    let (hl, hd) = (l / 2.0, d / 2.0);
+    let board = 0.05;
+    parts.push(BoxPart::new(
+        [-hl, -hd, h - board],
+        [hl, hd, h],
+        Table,
+        Other,
+    ));
+    // Closed body: drawers and a front panel down to the floor.
+    parts.push(BoxPart::new(
+        [-hl + 0.02, -hd + 0.02, 0.0],
+        [hl - 0.02, hd - 0.02, h - board],
+        Other,
+        Cabinet,
+    ));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_0000 + index as u64);
+    for _ in 0..clutter {
+        let (sx, sy, sz) = (
+            rng.random_range(0.08..0.35),
+            rng.random_range(0.08..0.3),
+            rng.random_range(0.04..0.3),
+        );
+        let cx = rng.random_range((-hl + sx / 2.0)..(hl - sx / 2.0).max(-hl + sx / 2.0 + 1e-6));
+        let cy = rng.random_range((-hd + sy / 2.0)..(hd - sy / 2.0).max(-hd + sy / 2.0 + 1e-6));
+        parts.push(BoxPart::new(
+            [cx - sx / 2.0, cy - sy / 2.0, h],
+            [cx + sx / 2.0, cy + sy / 2.0, h + sz],
+            Other,
+            Other,
+        ));
+    }
+}
+
+/// A counter on cabinets, with wall cabinets above it where the room is high enough.
+fn kitchenette(parts: &mut Vec<BoxPart>, [l, d, h]: [f64; 3], room_height_m: f64) {
+    use SurfaceLabel::{Cabinet, Other, Table};
+    let (hl, hd) = (l / 2.0, d / 2.0);
+    let counter = 0.04;
+    parts.push(BoxPart::new(
+        [-hl, -hd, h - counter],
+        [hl, hd, h],
+        Table,
+        Other,
+    ));
+    parts.push(BoxPart::new(
+        [-hl, -hd + 0.05, 0.0],
+        [hl, hd, h - counter],
+        Cabinet,
+        Cabinet,
+    ));
+    // Wall cabinets above the counter, against the back.
+    let (z0, z1) = (1.45, 2.15_f64.min(room_height_m - 0.05));
+    if z1 > z0 {
+        parts.push(BoxPart::new(
+            [-hl, hd - 0.35, z0],
+            [hl, hd, z1],
+            Cabinet,
+            Cabinet,
+        ));
+    }
 }
 
 #[cfg(test)]
