@@ -102,102 +102,141 @@ impl WallContext<'_> {
 
     /// Cuts wall `index` with its gaps into faces.
     pub fn faces(&self, index: usize, gaps: &[Gap]) -> Vec<Face> {
+        let mut faces = Vec::new();
+        for side in [1.0, -1.0] {
+            self.long_faces(index, gaps, side, &mut faces);
+        }
+        // Door jambs, lintel undersides and exposed wall ends.
+        self.gap_faces(index, gaps, &mut faces);
+        self.end_faces(index, gaps, &mut faces);
+        faces
+    }
+
+    /// The long faces of wall `index` on one side (`1.0` left, `-1.0` right of its centre
+    /// line), one per run of pieces in front of the same room.
+    fn long_faces(&self, index: usize, gaps: &[Gap], side: f64, faces: &mut Vec<Face>) {
         let wall = self.walls[index];
-        let length = wall.centre.length();
-        let dir = wall.centre.direction();
         let n_left = left_normal(&wall.centre);
         let half = wall.thickness_m / 2.0;
-        let (z0, z1) = self.z_range;
-        let mut faces = Vec::new();
-
-        for side in [1.0, -1.0] {
-            let offset = n_left * (side * half);
-            let face_line = Segment2::new(wall.centre.a + offset, wall.centre.b + offset);
-            // Breakpoints: gap edges, crossings with room outlines and other walls.
-            let mut cuts = vec![0.0, length];
-            for g in gaps {
-                cuts.extend([g.s0, g.s1]);
-            }
-            let mut boundaries: Vec<Segment2> =
-                self.rooms.iter().flat_map(|(_, p)| p.edges()).collect();
-            for (i, w) in self.walls.iter().enumerate() {
-                if i != index {
-                    boundaries.extend(w.footprint().edges());
-                }
-            }
-            for e in &boundaries {
-                if let Some(s) = e.ray_intersection(&face_line.a, &dir) {
-                    if s > 0.0 && s < length {
-                        cuts.push(s);
-                    }
-                }
-            }
-            cuts.sort_by(f64::total_cmp);
-            cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-
-            // Classify each elementary interval: room in front and the bottom of the face.
-            let probe = n_left * (side * (half + PROBE_M));
-            let mut pieces: Vec<Piece> = Vec::new();
-            for w in cuts.windows(2) {
-                let (s0, s1) = (w[0], w[1]);
-                let mid = (s0 + s1) / 2.0;
-                let room = self.room_at(&(wall.centre.a + dir * mid + probe), index);
-                let bottom = match gaps.iter().find(|g| g.s0 <= mid && mid <= g.s1) {
-                    None => Some(z0),
-                    Some(g) => g.height_m.filter(|h| *h < z1),
-                };
-                pieces.push((s0, s1, room, bottom));
-            }
-            // Runs of pieces with the same room and no full-height opening make one face.
-            let mut run: Vec<(f64, f64, f64)> = Vec::new();
-            let mut run_room: Option<Option<u32>> = None;
-            let flush = |run: &mut Vec<(f64, f64, f64)>,
-                         room: Option<Option<u32>>,
-                         faces: &mut Vec<Face>| {
+        let z1 = self.z_range.1;
+        let offset = n_left * (side * half);
+        let face_line = Segment2::new(wall.centre.a + offset, wall.centre.b + offset);
+        let cuts = self.cuts(index, gaps, &face_line);
+        let pieces = self.pieces(index, gaps, side, &cuts);
+        // Runs of pieces with the same room and no full-height opening make one face.
+        let mut run: Vec<(f64, f64, f64)> = Vec::new();
+        let mut run_room: Option<Option<u32>> = None;
+        let flush =
+            |run: &mut Vec<(f64, f64, f64)>, room: Option<Option<u32>>, faces: &mut Vec<Face>| {
                 if !run.is_empty() {
                     faces.push(wall_face(&face_line, run, z1, side, n_left, room.flatten()));
                     run.clear();
                 }
             };
-            for &(s0, s1, room, bottom) in &pieces {
-                match (room, bottom) {
-                    (Some(r), Some(b)) => {
-                        if run_room != Some(r) {
-                            flush(&mut run, run_room, &mut faces);
-                            run_room = Some(r);
-                        }
-                        run.push((s0, s1, b));
+        for &(s0, s1, room, bottom) in &pieces {
+            match (room, bottom) {
+                (Some(r), Some(b)) => {
+                    if run_room != Some(r) {
+                        flush(&mut run, run_room, faces);
+                        run_room = Some(r);
                     }
-                    _ => {
-                        flush(&mut run, run_room, &mut faces);
-                        run_room = None;
-                    }
+                    run.push((s0, s1, b));
+                }
+                _ => {
+                    flush(&mut run, run_room, faces);
+                    run_room = None;
                 }
             }
-            flush(&mut run, run_room, &mut faces);
         }
+        flush(&mut run, run_room, faces);
+    }
 
-        // Door jambs, lintel undersides and exposed wall ends.
-        let across = |s: f64, z_top: f64, outward: Vector3| -> Face {
-            let c = wall.centre.a + dir * s;
-            let (p, q) = (c - n_left * half, c + n_left * half);
-            quad_face(
-                [
-                    Point3::new(p.x, p.y, z0),
-                    Point3::new(q.x, q.y, z0),
-                    Point3::new(q.x, q.y, z_top),
-                    Point3::new(p.x, p.y, z_top),
-                ],
-                outward,
-                SurfaceLabel::Other,
-                None,
-            )
-        };
+    /// Breakpoints along a face line of wall `index`, sorted and without duplicates: its
+    /// ends, gap edges, crossings with room outlines and other walls.
+    fn cuts(&self, index: usize, gaps: &[Gap], face_line: &Segment2) -> Vec<f64> {
+        let wall = self.walls[index];
+        let length = wall.centre.length();
+        let dir = wall.centre.direction();
+        let mut cuts = vec![0.0, length];
+        for g in gaps {
+            cuts.extend([g.s0, g.s1]);
+        }
+        let mut boundaries: Vec<Segment2> =
+            self.rooms.iter().flat_map(|(_, p)| p.edges()).collect();
+        for (i, w) in self.walls.iter().enumerate() {
+            if i != index {
+                boundaries.extend(w.footprint().edges());
+            }
+        }
+        for e in &boundaries {
+            if let Some(s) = e.ray_intersection(&face_line.a, &dir) {
+                if s > 0.0 && s < length {
+                    cuts.push(s);
+                }
+            }
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        cuts
+    }
+
+    /// Classifies each elementary interval between cuts: room in front and the bottom of
+    /// the face.
+    fn pieces(&self, index: usize, gaps: &[Gap], side: f64, cuts: &[f64]) -> Vec<Piece> {
+        let wall = self.walls[index];
+        let dir = wall.centre.direction();
+        let n_left = left_normal(&wall.centre);
+        let half = wall.thickness_m / 2.0;
+        let (z0, z1) = self.z_range;
+        let probe = n_left * (side * (half + PROBE_M));
+        let mut pieces: Vec<Piece> = Vec::new();
+        for w in cuts.windows(2) {
+            let (s0, s1) = (w[0], w[1]);
+            let mid = (s0 + s1) / 2.0;
+            let room = self.room_at(&(wall.centre.a + dir * mid + probe), index);
+            let bottom = match gaps.iter().find(|g| g.s0 <= mid && mid <= g.s1) {
+                None => Some(z0),
+                Some(g) => g.height_m.filter(|h| *h < z1),
+            };
+            pieces.push((s0, s1, room, bottom));
+        }
+        pieces
+    }
+
+    /// A face across wall `index` at `s` along it, from the floor up to `z_top`.
+    fn across(&self, index: usize, s: f64, z_top: f64, outward: Vector3) -> Face {
+        let wall = self.walls[index];
+        let dir = wall.centre.direction();
+        let n_left = left_normal(&wall.centre);
+        let half = wall.thickness_m / 2.0;
+        let z0 = self.z_range.0;
+        let c = wall.centre.a + dir * s;
+        let (p, q) = (c - n_left * half, c + n_left * half);
+        quad_face(
+            [
+                Point3::new(p.x, p.y, z0),
+                Point3::new(q.x, q.y, z0),
+                Point3::new(q.x, q.y, z_top),
+                Point3::new(p.x, p.y, z_top),
+            ],
+            outward,
+            SurfaceLabel::Other,
+            None,
+        )
+    }
+
+    /// The jambs of every gap of wall `index` and the undersides of their lintels.
+    fn gap_faces(&self, index: usize, gaps: &[Gap], faces: &mut Vec<Face>) {
+        let wall = self.walls[index];
+        let dir = wall.centre.direction();
+        let n_left = left_normal(&wall.centre);
+        let half = wall.thickness_m / 2.0;
+        let z1 = self.z_range.1;
         let dir3 = Vector3::new(dir.x, dir.y, 0.0);
         for g in gaps {
             let top = g.height_m.unwrap_or(z1).min(z1);
-            faces.push(across(g.s0, top, dir3));
-            faces.push(across(g.s1, top, -dir3));
+            faces.push(self.across(index, g.s0, top, dir3));
+            faces.push(self.across(index, g.s1, top, -dir3));
             if top < z1 {
                 let (a, b) = (wall.centre.a + dir * g.s0, wall.centre.a + dir * g.s1);
                 let (na, nb) = (n_left * half, n_left * -half);
@@ -214,6 +253,14 @@ impl WallContext<'_> {
                 ));
             }
         }
+    }
+
+    /// The ends of wall `index` that no other wall covers and no gap starts at.
+    fn end_faces(&self, index: usize, gaps: &[Gap], faces: &mut Vec<Face>) {
+        let wall = self.walls[index];
+        let length = wall.centre.length();
+        let dir = wall.centre.direction();
+        let z1 = self.z_range.1;
         for (s, outward) in [(0.0, -dir), (length, dir)] {
             let probe = wall.centre.a + dir * s + outward * PROBE_M;
             if !self.inside_other_wall(&probe, index)
@@ -221,12 +268,11 @@ impl WallContext<'_> {
                     .iter()
                     .any(|g| (g.s0 - s).abs() < 1e-9 || (g.s1 - s).abs() < 1e-9)
             {
-                let mut cap = across(s, z1, Vector3::new(outward.x, outward.y, 0.0));
+                let mut cap = self.across(index, s, z1, Vector3::new(outward.x, outward.y, 0.0));
                 cap.room = self.room_at(&probe, index).flatten();
                 faces.push(cap);
             }
         }
-        faces
     }
 }
 
