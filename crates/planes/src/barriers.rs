@@ -5,8 +5,8 @@
 
 use crate::assign::{distance, point};
 use crate::config::PlanesConfig;
-use crate::merge::RegionInfo;
 use crate::plane_grid::PlaneGrid;
+use crate::region::RegionInfo;
 use hybridmap_geometry::Plane;
 
 /// Most points of a region looked at to judge how it lies to another plane.

@@ -9,9 +9,9 @@
 //! 3. `region_growing`: planes of neighbouring cells fused within an angle and an offset,
 //!    regions of few cells dropped; `assign`: points to their region's plane; the same once
 //!    more with finer cells on the points left over;
-//! 4. `merge`: coplanar regions merged into one surface unless the scan proves them apart
-//!    (`plane_grid`, `barriers`, `beam_index`); points off a plane by more than their
-//!    beam's noise leave it (`refine`);
+//! 4. `merge`: coplanar regions (`region`) merged into one surface unless the scan proves
+//!    them apart (`plane_grid`, `barriers`, `beam_index`); points off a plane by more than
+//!    their beam's noise leave it (`refine`);
 //! 5. `gravity`: up from the sensor pose, or estimated from the dominant planes;
 //! 6. `classify`: floor, ceiling, wall, wall candidate, table, shelf, other;
 //! 7. `outline`: walls in 2D, gaps closed by virtual segments, the room rectangle;
@@ -38,6 +38,7 @@ mod outline;
 mod pipeline;
 mod plane_grid;
 mod refine;
+mod region;
 mod region_growing;
 #[cfg(test)]
 mod test_rng;
