@@ -118,6 +118,55 @@ struct Surface {
     adopted: Vec<(u32, f32)>,
 }
 
+/// Where a group's points fell on its raster.
+struct Occupancy {
+    /// `(point, cell)` of each of the group's regions' points on the raster.
+    cells: Vec<(u32, u32)>,
+    /// Whether a cell holds points of the group's regions.
+    region_occupied: Vec<bool>,
+    /// `(point, distance from the plane, cell)` of each loose point on the raster.
+    loose_cells: Vec<(u32, f32, u32)>,
+}
+
+impl Occupancy {
+    /// The surfaces of the raster's connected sets `labels`, with their points; surfaces of
+    /// at least half of `large_cells` region cells adopt the loose points in them.
+    fn surfaces(self, labels: &[i32], large_cells: usize) -> Vec<Surface> {
+        let count = labels
+            .iter()
+            .copied()
+            .max()
+            .map_or(0, |m| (m + 1).max(0) as usize);
+        let mut surfaces: Vec<Surface> = (0..count)
+            .map(|_| Surface {
+                members: Vec::new(),
+                adopted: Vec::new(),
+            })
+            .collect();
+        for (i, c) in self.cells {
+            let l = labels[c as usize];
+            if l >= 0 {
+                surfaces[l as usize].members.push(i);
+            }
+        }
+        // Surfaces of half a large plane or more adopt.
+        let mut region_cells = vec![0usize; count];
+        for c in 0..self.region_occupied.len() {
+            if self.region_occupied[c] && labels[c] >= 0 {
+                region_cells[labels[c] as usize] += 1;
+            }
+        }
+        for (i, d, c) in self.loose_cells {
+            let l = labels[c as usize];
+            if l >= 0 && region_cells[l as usize] >= large_cells / 2 {
+                surfaces[l as usize].adopted.push((i, d));
+            }
+        }
+        surfaces.retain(|s| !s.members.is_empty());
+        surfaces
+    }
+}
+
 /// What every group's split needs.
 struct Context<'a> {
     set: &'a ScanSet,
@@ -175,43 +224,90 @@ pub fn coplanar_groups(regions: &[RegionInfo], cfg: &PlanesConfig) -> Vec<Vec<us
 impl Context<'_> {
     /// The surfaces of coplanar group `g`.
     fn surfaces_of_group(&self, g: usize) -> Vec<Surface> {
-        let (set, regions, cfg) = (self.set, self.regions, self.cfg);
+        let (regions, cfg) = (self.regions, self.cfg);
         let group = &self.groups[g];
-        // The common plane, from all the group's points.
+        let Some(plane) = self.common_plane(group) else {
+            return Vec::new();
+        };
+        let basis = PlaneBasis::new(plane);
+        let (mut lo, mut hi, extent) = self.hull_bounds(group, &basis);
+        if !(lo.x.is_finite() && hi.x.is_finite()) {
+            return Vec::new();
+        }
+        let loose = self.loose_near(group, &plane, &basis, (lo, hi));
+        for (_, _, q) in &loose {
+            lo = lo.inf(q);
+            hi = hi.sup(q);
+        }
+        // The raster covers them, the beams are followed only towards the regions: beyond,
+        // the loose points join across what was not observed, within the bridge.
+        let mut grid = PlaneGrid::new(basis, lo, hi, cfg.surface_grid_m);
+        let occupancy = self.occupy(group, loose, &mut grid);
+        // The large surfaces crossing the plane; what they hide is not in shadow.
+        let crossing = self.crossing(g, &plane);
+        let mut hides = vec![true; regions.len()];
+        for &r in crossing.iter().flatten() {
+            hides[r] = false;
+        }
+        self.mark_beams(&extent, &plane, &hides, &mut grid);
+
+        for large in &crossing {
+            mark_barriers(&plane, regions, large, &mut grid, cfg);
+        }
+
+        let bridge_cells = (cfg.bridge_m / (2.0 * grid.cell_m)).round() as usize;
+        let large_cells = (cfg.large_plane_m2 / (grid.cell_m * grid.cell_m)).ceil() as usize;
+        let labels = grid.components(cfg.see_through_beams, bridge_cells, large_cells);
+        occupancy.surfaces(&labels, large_cells)
+    }
+
+    /// The common plane of a group, from all its regions' points.
+    fn common_plane(&self, group: &[usize]) -> Option<Plane> {
+        let regions = self.regions;
         let mut moments = regions[group[0]].moments;
         for &r in &group[1..] {
             moments.merge(&regions[r].moments);
         }
-        let Some(fit) = moments.fit() else {
-            return Vec::new();
-        };
-        let plane = fit.plane;
-        let basis = PlaneBasis::new(plane);
+        moments.fit().map(|fit| fit.plane)
+    }
+
+    /// The in-plane box `(lo, hi)` of the hulls of a group's regions, and their box in
+    /// space.
+    fn hull_bounds(&self, group: &[usize], basis: &PlaneBasis) -> (Point2, Point2, Aabb) {
         let mut lo = Point2::new(f64::INFINITY, f64::INFINITY);
         let mut hi = Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
         let mut extent = Aabb::empty();
         for &r in group {
-            for v in &regions[r].hull.vertices {
+            for v in &self.regions[r].hull.vertices {
                 let q = basis.coords_of(v);
                 lo = lo.inf(&q);
                 hi = hi.sup(&q);
                 extent.add(v);
             }
         }
-        if !(lo.x.is_finite() && hi.x.is_finite()) {
-            return Vec::new();
-        }
-        // Points of no region on the plane: the sparse far parts of a surface, seen at
-        // ranges where no cell held enough of them for a plane of its own. They join the
-        // surface they connect to; alone they make none.
+        (lo, hi, extent)
+    }
+
+    /// Points of no region on the plane, `(index, distance from the plane, in-plane
+    /// coordinates)`, within reach of the in-plane box `(lo, hi)` of the group's regions:
+    /// the sparse far parts of a surface, seen at ranges where no cell held enough of them
+    /// for a plane of its own. They join the surface they connect to; alone they make none.
+    fn loose_near(
+        &self,
+        group: &[usize],
+        plane: &Plane,
+        basis: &PlaneBasis,
+        (lo, hi): (Point2, Point2),
+    ) -> Vec<(u32, f32, Point2)> {
+        let (set, regions, cfg) = (self.set, self.regions, self.cfg);
         // Only surfaces of half a large plane or more adopt (below): the legs of a chair lie
         // within the band of its back.
         let hull_area: f64 = group.iter().map(|&r| regions[r].hull.area_m2).sum();
         let mut loose: Vec<(u32, f32, Point2)> = Vec::new();
         if cfg.adopt_loose_points && hull_area >= 0.5 * cfg.large_plane_m2 {
-            self.loose.for_each_near(&plane, cfg.inlier_m, |i| {
+            self.loose.for_each_near(plane, cfg.inlier_m, |i| {
                 let p = point(&set.points[i as usize]);
-                let d = distance(&plane, &p).abs();
+                let d = distance(plane, &p).abs();
                 if d <= cfg.inlier_m {
                     loose.push((i, d as f32, basis.coords_of(&p)));
                 }
@@ -223,18 +319,22 @@ impl Context<'_> {
         loose.retain(|(_, _, q)| {
             q.x >= near_lo.x && q.y >= near_lo.y && q.x <= near_hi.x && q.y <= near_hi.y
         });
-        for (_, _, q) in &loose {
-            lo = lo.inf(q);
-            hi = hi.sup(q);
-        }
-        // The raster covers them, the beams are followed only towards the regions: beyond,
-        // the loose points join across what was not observed, within the bridge.
-        let mut grid = PlaneGrid::new(basis, lo, hi, cfg.surface_grid_m);
+        loose
+    }
 
+    /// Counts the group's points and the loose points into the raster's occupied cells.
+    fn occupy(
+        &self,
+        group: &[usize],
+        loose: Vec<(u32, f32, Point2)>,
+        grid: &mut PlaneGrid,
+    ) -> Occupancy {
+        let set = self.set;
+        let basis = grid.basis;
         // Occupied: the group's points.
         let mut cells: Vec<(u32, u32)> = Vec::new();
         for &r in group {
-            for &i in &regions[r].members {
+            for &i in &self.regions[r].members {
                 if let Some(c) = grid.cell(&basis.coords_of(&point(&set.points[i as usize]))) {
                     grid.occupied[c] += 1;
                     cells.push((i, c as u32));
@@ -252,9 +352,17 @@ impl Context<'_> {
                 loose_cells.push((i, d, c as u32));
             }
         }
-        // The large surfaces crossing the plane; what they hide is not in shadow.
-        let crossing: Vec<Vec<usize>> = self
-            .groups
+        Occupancy {
+            cells,
+            region_occupied,
+            loose_cells,
+        }
+    }
+
+    /// For every group but `g`, its regions that are large surfaces crossing `plane`.
+    fn crossing(&self, g: usize, plane: &Plane) -> Vec<Vec<usize>> {
+        let (set, regions, cfg) = (self.set, self.regions, self.cfg);
+        self.groups
             .iter()
             .enumerate()
             .filter(|&(o, _)| o != g)
@@ -262,56 +370,10 @@ impl Context<'_> {
                 other
                     .iter()
                     .copied()
-                    .filter(|&r| crosses(&plane, &regions[r], &set.points, cfg))
+                    .filter(|&r| crosses(plane, &regions[r], &set.points, cfg))
                     .collect()
             })
-            .collect();
-        let mut hides = vec![true; regions.len()];
-        for &r in crossing.iter().flatten() {
-            hides[r] = false;
-        }
-        self.mark_beams(&extent, &plane, &hides, &mut grid);
-
-        for large in &crossing {
-            mark_barriers(&plane, regions, large, &mut grid, cfg);
-        }
-
-        let bridge_cells = (cfg.bridge_m / (2.0 * grid.cell_m)).round() as usize;
-        let large_cells = (cfg.large_plane_m2 / (grid.cell_m * grid.cell_m)).ceil() as usize;
-        let labels = grid.components(cfg.see_through_beams, bridge_cells, large_cells);
-
-        let count = labels
-            .iter()
-            .copied()
-            .max()
-            .map_or(0, |m| (m + 1).max(0) as usize);
-        let mut surfaces: Vec<Surface> = (0..count)
-            .map(|_| Surface {
-                members: Vec::new(),
-                adopted: Vec::new(),
-            })
-            .collect();
-        for (i, c) in cells {
-            let l = labels[c as usize];
-            if l >= 0 {
-                surfaces[l as usize].members.push(i);
-            }
-        }
-        // Surfaces of half a large plane or more adopt.
-        let mut region_cells = vec![0usize; count];
-        for c in 0..grid.occupied.len() {
-            if region_occupied[c] && labels[c] >= 0 {
-                region_cells[labels[c] as usize] += 1;
-            }
-        }
-        for (i, d, c) in loose_cells {
-            let l = labels[c as usize];
-            if l >= 0 && region_cells[l as usize] >= large_cells / 2 {
-                surfaces[l as usize].adopted.push((i, d));
-            }
-        }
-        surfaces.retain(|s| !s.members.is_empty());
-        surfaces
+            .collect()
     }
 
     /// Follows every beam of the scans towards the plane's extent: one ending beyond the
