@@ -309,6 +309,25 @@ impl PlaneGrid {
             || (0..n_cells).filter(|&c| self.occupied[c] > 0 && self.passable(c, min_beams));
         // Strict sets: shadow counts as unobserved.
         let reach = self.reach_from(seeds(), false, min_beams, bridge_cells);
+        let (strict, sizes) = self.strict_sets(&reach);
+        // Large sets reach on through shadow, taking in the sets they meet.
+        let mut parent: Vec<usize> = (0..sizes.len()).collect();
+        let large = |c: usize| strict[c] >= 0 && sizes[strict[c] as usize] >= large_cells;
+        // Most small planes have no large set, and nothing to reach on from.
+        if sizes.iter().any(|&s| s >= large_cells) {
+            let reach_large =
+                self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells);
+            self.join_through_shadow(&reach_large, &strict, large, &mut parent);
+        }
+        let mut label = number_sets(&strict, &mut parent);
+        self.join_barrier_cells(&mut label);
+        label
+    }
+
+    /// The connected sets of the cells that `reach` (from [`PlaneGrid::reach_from`]) gets
+    /// to: for each cell, its set, else -1; and the occupied cells of each set.
+    fn strict_sets(&self, reach: &[u32]) -> (Vec<i32>, Vec<usize>) {
+        let n_cells = self.width * self.height;
         let mut strict = vec![-1i32; n_cells];
         let mut sizes: Vec<usize> = Vec::new();
         // The sets do not depend on the order cells are visited in: a stack will do.
@@ -333,65 +352,49 @@ impl PlaneGrid {
                 }
             }
         }
-        // Large sets reach on through shadow, taking in the sets they meet.
-        let mut parent: Vec<usize> = (0..sizes.len()).collect();
-        fn root(parent: &mut [usize], mut i: usize) -> usize {
-            while parent[i] != i {
-                parent[i] = parent[parent[i]];
-                i = parent[i];
-            }
-            i
-        }
-        let large = |c: usize| strict[c] >= 0 && sizes[strict[c] as usize] >= large_cells;
-        // Most small planes have no large set, and nothing to reach on from.
-        if sizes.iter().any(|&s| s >= large_cells) {
-            let reach_large =
-                self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells);
-            let mut seen = vec![false; n_cells];
-            for start in 0..n_cells {
-                if seen[start] || reach_large[start] != 0 || !large(start) {
-                    continue;
-                }
-                let mine = strict[start] as usize;
-                seen[start] = true;
-                stack.push(start);
-                while let Some(c) = stack.pop() {
-                    if strict[c] >= 0 && self.occupied[c] > 0 {
-                        let (a, b) = (
-                            root(&mut parent, mine),
-                            root(&mut parent, strict[c] as usize),
-                        );
-                        parent[a.max(b)] = a.min(b);
-                    }
-                    for n in self.neighbours(c).into_iter().flatten() {
-                        if !seen[n] && reach_large[n] != u32::MAX {
-                            seen[n] = true;
-                            stack.push(n);
-                        }
-                    }
-                }
-            }
-        }
-        // Numbered in raster order of their first cell.
-        let mut number = vec![-1i32; sizes.len()];
-        let mut next = 0i32;
-        let mut label = vec![-1i32; n_cells];
-        for c in 0..n_cells {
-            if strict[c] < 0 {
+        (strict, sizes)
+    }
+
+    /// Joins (in the union-find `parent` over the strict sets) each set that a large set's
+    /// cells reach through shadow (`reach_large`) to that large set.
+    fn join_through_shadow(
+        &self,
+        reach_large: &[u32],
+        strict: &[i32],
+        large: impl Fn(usize) -> bool,
+        parent: &mut [usize],
+    ) {
+        let n_cells = self.width * self.height;
+        let mut stack = Vec::new();
+        let mut seen = vec![false; n_cells];
+        for start in 0..n_cells {
+            if seen[start] || reach_large[start] != 0 || !large(start) {
                 continue;
             }
-            let r = root(&mut parent, strict[c] as usize);
-            if number[r] < 0 {
-                number[r] = next;
-                next += 1;
+            let mine = strict[start] as usize;
+            seen[start] = true;
+            stack.push(start);
+            while let Some(c) = stack.pop() {
+                if strict[c] >= 0 && self.occupied[c] > 0 {
+                    let (a, b) = (root(parent, mine), root(parent, strict[c] as usize));
+                    parent[a.max(b)] = a.min(b);
+                }
+                for n in self.neighbours(c).into_iter().flatten() {
+                    if !seen[n] && reach_large[n] != u32::MAX {
+                        seen[n] = true;
+                        stack.push(n);
+                    }
+                }
             }
-            label[c] = number[r];
         }
+    }
+
+    /// Gives each occupied cell without a surface (a barrier cell) the surface that holds
+    /// the most points in the cells around it (a wall's foot goes to the floor in front of
+    /// it, not to what was seen through a door beyond). Decided on the labels before any of
+    /// them, then applied.
+    fn join_barrier_cells(&self, label: &mut [i32]) {
         let (w, h) = (self.width, self.height);
-        // Occupied barrier cells take the surface that holds the most points in the cells
-        // around them (a wall's foot goes to the floor in front of it, not to what was seen
-        // through a door beyond).
-        // Decided on the labels before any of them, then applied.
         let mut joined: Vec<(usize, i32)> = Vec::new();
         for c in 0..w * h {
             if label[c] >= 0 || self.occupied[c] == 0 {
@@ -426,8 +429,36 @@ impl PlaneGrid {
         for (c, l) in joined {
             label[c] = l;
         }
-        label
     }
+}
+
+/// The root of set `i` in the union-find `parent`, halving the path on the way.
+fn root(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+/// For each cell, the number of the joined set (roots of `parent`) its strict set belongs
+/// to, else -1: numbered in raster order of their first cell.
+fn number_sets(strict: &[i32], parent: &mut [usize]) -> Vec<i32> {
+    let mut number = vec![-1i32; parent.len()];
+    let mut next = 0i32;
+    let mut label = vec![-1i32; strict.len()];
+    for c in 0..strict.len() {
+        if strict[c] < 0 {
+            continue;
+        }
+        let r = root(parent, strict[c] as usize);
+        if number[r] < 0 {
+            number[r] = next;
+            next += 1;
+        }
+        label[c] = number[r];
+    }
+    label
 }
 
 #[cfg(test)]
