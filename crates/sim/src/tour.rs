@@ -343,55 +343,12 @@ pub fn plan_tour(
 ) -> Result<Tour, TourError> {
     let grid = Grid::build(world, cfg);
     let radius = cfg.robot_radius_m;
-    // (room id, room name, where, whether to scan there)
-    let mut stops: Vec<(u32, String, Point2, bool)> = Vec::new();
+    let stops = stops(world, &grid, cfg)?;
     let ordered = !world.tour.is_empty();
-    if ordered {
-        for (p, scan) in &world.tour {
-            let room = world.room_at(p);
-            stops.push((
-                room.map_or(0, |r| r.id),
-                room.map_or_else(String::new, |r| r.name.clone()),
-                *p,
-                *scan,
-            ));
-        }
-    } else if let Some(spacing) = world.coverage_spacing_m {
-        let start = world
-            .start
-            .map(|p| p.translation())
-            .or_else(|| most_open(&grid))
-            .unwrap_or_else(Point2::origin);
-        for p in coverage_stops(&grid, &start, spacing, cfg) {
-            stops.push((
-                world.rooms.first().map_or(0, |r| r.id),
-                "floor".into(),
-                p,
-                false,
-            ));
-        }
-    } else {
-        for room in &world.rooms {
-            if room.scan_stops.is_empty() {
-                stops.push((
-                    room.id,
-                    room.name.clone(),
-                    auto_stop(&grid, room, radius)?,
-                    true,
-                ));
-            } else {
-                stops.extend(
-                    room.scan_stops
-                        .iter()
-                        .map(|p| (room.id, room.name.clone(), *p, true)),
-                );
-            }
-        }
-    }
     let start_pose = world.start.unwrap_or_else(|| {
         stops
             .first()
-            .map_or(Pose2::IDENTITY, |s| Pose2::new(s.2.x, s.2.y, 0.0))
+            .map_or(Pose2::IDENTITY, |s| Pose2::new(s.at.x, s.at.y, 0.0))
     });
     let no_room = |what: String, p: Point2| TourError::NoRoom {
         what,
@@ -403,77 +360,36 @@ pub fn plan_tour(
         .nearest_traversable(&start_pose.translation(), radius, 0.5)
         .ok_or_else(|| no_room("the start".into(), start_pose.translation()))?;
     let mut stop_cells = Vec::new();
-    for (_, name, p, _) in &stops {
+    for Stop { name, at, .. } in &stops {
         stop_cells.push(
-            grid.nearest_traversable(p, radius, 0.75)
-                .ok_or_else(|| no_room(format!("room '{name}'"), *p))?,
+            grid.nearest_traversable(at, radius, 0.75)
+                .ok_or_else(|| no_room(format!("room '{name}'"), *at))?,
         );
     }
 
-    let mut motions = Vec::new();
-    let mut t = 0.0;
-    let mut length_m = 0.0;
-    let mut pose = start_pose;
+    let mut timeline = Timeline {
+        cfg,
+        motions: Vec::new(),
+        t: 0.0,
+        length_m: 0.0,
+        pose: start_pose,
+    };
     let mut current = start_cell;
     let mut remaining: Vec<usize> = (0..stops.len()).collect();
     let mut tour_stops = Vec::new();
-    let mut push = |m: Motion, dur: f64, t: &mut f64| {
-        motions.push((*t, dur, m));
-        *t += dur;
-    };
-    let drive_along = |path: &[Point2],
-                       pose: &mut Pose2,
-                       t: &mut f64,
-                       length_m: &mut f64,
-                       push: &mut dyn FnMut(Motion, f64, &mut f64)| {
-        for p in path.iter().skip(1) {
-            let d = p - pose.translation();
-            if d.norm() < 1e-6 {
-                continue;
-            }
-            let heading = d.y.atan2(d.x);
-            let turn = angle_diff(heading, pose.theta).abs();
-            if turn > 1e-6 {
-                push(
-                    Motion::Turn {
-                        from: *pose,
-                        to_theta: heading,
-                    },
-                    turn / cfg.turn_rate_rad_s,
-                    t,
-                );
-            }
-            let from = Pose2::new(pose.x, pose.y, heading);
-            push(Motion::Drive { from, to: *p }, d.norm() / cfg.speed_m_s, t);
-            *length_m += d.norm();
-            *pose = Pose2::new(p.x, p.y, heading);
-        }
-    };
     // A short rest at the start, as a robot waits for its sensors.
-    push(Motion::Rest { pose }, 1.0, &mut t);
+    timeline.rest();
     while !remaining.is_empty() {
         let (cost, parent) = dijkstra(&grid, current, cfg);
-        // An explicit tour goes in its order; otherwise the nearest stop is next.
-        let (k, &next) = if ordered {
-            (0, &remaining[0])
-        } else {
-            remaining
-                .iter()
-                .enumerate()
-                .min_by(|a, b| {
-                    cost[stop_cells[*a.1]]
-                        .total_cmp(&cost[stop_cells[*b.1]])
-                        .then(a.1.cmp(b.1))
-                })
-                .ok_or_else(|| no_room("the tour".into(), pose.translation()))?
-        };
+        let (k, next) = next_stop(ordered, &remaining, &cost, &stop_cells)
+            .ok_or_else(|| no_room("the tour".into(), timeline.pose.translation()))?;
         let target = stop_cells[next];
         if !cost[target].is_finite() {
-            let (_, name, p, _) = &stops[next];
+            let Stop { name, at, .. } = &stops[next];
             return Err(TourError::Unreachable {
                 room: name.clone(),
-                x: p.x,
-                y: p.y,
+                x: at.x,
+                y: at.y,
                 radius_m: radius,
             });
         }
@@ -485,51 +401,198 @@ pub fn plan_tour(
             cells.push(parent[last]);
         }
         cells.reverse();
-        let mut path = smooth(&grid, &cells, cfg);
-        path[0] = pose.translation();
-        drive_along(&path, &mut pose, &mut t, &mut length_m, &mut push);
-        if stops[next].3 {
+        timeline.drive_cells(&grid, &cells);
+        if stops[next].scan {
             tour_stops.push(TourStop {
-                pose,
-                room: stops[next].0,
-                start_s: t,
+                pose: timeline.pose,
+                room: stops[next].room,
+                start_s: timeline.t,
             });
-            push(
+            timeline.push(
                 Motion::Scan {
-                    pose,
+                    pose: timeline.pose,
                     stop: tour_stops.len() - 1,
                 },
                 scan_duration_s,
-                &mut t,
             );
         }
         current = target;
         remaining.remove(k);
     }
     if cfg.return_to_start && current != start_cell {
-        let (_, parent) = dijkstra(&grid, current, cfg);
-        let mut cells = vec![start_cell];
-        while let Some(&last) = cells.last() {
-            if last == current || last == usize::MAX {
-                break;
-            }
-            cells.push(parent[last]);
-        }
-        if cells.last() == Some(&current) {
-            cells.reverse();
-            let mut path = smooth(&grid, &cells, cfg);
-            path[0] = pose.translation();
-            drive_along(&path, &mut pose, &mut t, &mut length_m, &mut push);
+        if let Some(cells) = path_back(&grid, current, start_cell, cfg) {
+            timeline.drive_cells(&grid, &cells);
         }
     }
     // And a short rest at the end.
-    push(Motion::Rest { pose }, 1.0, &mut t);
+    timeline.rest();
     Ok(Tour {
-        motions,
+        motions: timeline.motions,
         stops: tour_stops,
-        duration_s: t,
-        length_m,
+        duration_s: timeline.t,
+        length_m: timeline.length_m,
     })
+}
+
+/// A place the tour visits.
+struct Stop {
+    /// The room's id (0: none).
+    room: u32,
+    /// The room's name, for errors.
+    name: String,
+    /// Where.
+    at: Point2,
+    /// Whether to scan there.
+    scan: bool,
+}
+
+/// The places to visit: the world's explicit waypoints, or else waypoints covering the free
+/// space where the world asks for coverage, or else the scan stops of every room.
+fn stops(world: &World, grid: &Grid, cfg: &MotionConfig) -> Result<Vec<Stop>, TourError> {
+    let mut stops: Vec<Stop> = Vec::new();
+    if !world.tour.is_empty() {
+        for (p, scan) in &world.tour {
+            let room = world.room_at(p);
+            stops.push(Stop {
+                room: room.map_or(0, |r| r.id),
+                name: room.map_or_else(String::new, |r| r.name.clone()),
+                at: *p,
+                scan: *scan,
+            });
+        }
+    } else if let Some(spacing) = world.coverage_spacing_m {
+        let start = world
+            .start
+            .map(|p| p.translation())
+            .or_else(|| most_open(grid))
+            .unwrap_or_else(Point2::origin);
+        for p in coverage_stops(grid, &start, spacing, cfg) {
+            stops.push(Stop {
+                room: world.rooms.first().map_or(0, |r| r.id),
+                name: "floor".into(),
+                at: p,
+                scan: false,
+            });
+        }
+    } else {
+        for room in &world.rooms {
+            if room.scan_stops.is_empty() {
+                stops.push(Stop {
+                    room: room.id,
+                    name: room.name.clone(),
+                    at: auto_stop(grid, room, cfg.robot_radius_m)?,
+                    scan: true,
+                });
+            } else {
+                stops.extend(room.scan_stops.iter().map(|p| Stop {
+                    room: room.id,
+                    name: room.name.clone(),
+                    at: *p,
+                    scan: true,
+                }));
+            }
+        }
+    }
+    Ok(stops)
+}
+
+/// Of the stops not yet visited (indices into the stops), the position in `remaining` and
+/// the stop to visit next: an explicit tour (`ordered`) goes in its order; otherwise the
+/// nearest stop by the path costs `cost` is next, the lower index on a tie.
+fn next_stop(
+    ordered: bool,
+    remaining: &[usize],
+    cost: &[f64],
+    stop_cells: &[usize],
+) -> Option<(usize, usize)> {
+    if ordered {
+        return remaining.first().map(|&next| (0, next));
+    }
+    remaining
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            cost[stop_cells[*a.1]]
+                .total_cmp(&cost[stop_cells[*b.1]])
+                .then(a.1.cmp(b.1))
+        })
+        .map(|(k, &next)| (k, next))
+}
+
+/// The cells of the cheapest path from `from` back to `to`, if `to` can be reached.
+fn path_back(grid: &Grid, from: usize, to: usize, cfg: &MotionConfig) -> Option<Vec<usize>> {
+    let (_, parent) = dijkstra(grid, from, cfg);
+    let mut cells = vec![to];
+    while let Some(&last) = cells.last() {
+        if last == from || last == usize::MAX {
+            break;
+        }
+        cells.push(parent[last]);
+    }
+    if cells.last() == Some(&from) {
+        cells.reverse();
+        Some(cells)
+    } else {
+        None
+    }
+}
+
+/// The motions of the tour as they are planned, with the clock, the length driven and the
+/// robot's pose after the last of them.
+struct Timeline<'a> {
+    cfg: &'a MotionConfig,
+    motions: Vec<(f64, f64, Motion)>,
+    t: f64,
+    length_m: f64,
+    pose: Pose2,
+}
+
+impl Timeline<'_> {
+    /// Appends a motion of `dur` seconds.
+    fn push(&mut self, m: Motion, dur: f64) {
+        self.motions.push((self.t, dur, m));
+        self.t += dur;
+    }
+
+    /// A short rest of one second where the robot stands.
+    fn rest(&mut self) {
+        self.push(Motion::Rest { pose: self.pose }, 1.0);
+    }
+
+    /// Drives a grid path, smoothed, from where the robot stands.
+    fn drive_cells(&mut self, grid: &Grid, cells: &[usize]) {
+        let mut path = smooth(grid, cells, self.cfg);
+        path[0] = self.pose.translation();
+        self.drive_along(&path);
+    }
+
+    /// Turns towards and drives to each point of `path` after the first.
+    fn drive_along(&mut self, path: &[Point2]) {
+        for p in path.iter().skip(1) {
+            let d = p - self.pose.translation();
+            if d.norm() < 1e-6 {
+                continue;
+            }
+            let heading = d.y.atan2(d.x);
+            let turn = angle_diff(heading, self.pose.theta).abs();
+            if turn > 1e-6 {
+                self.push(
+                    Motion::Turn {
+                        from: self.pose,
+                        to_theta: heading,
+                    },
+                    turn / self.cfg.turn_rate_rad_s,
+                );
+            }
+            let from = Pose2::new(self.pose.x, self.pose.y, heading);
+            self.push(
+                Motion::Drive { from, to: *p },
+                d.norm() / self.cfg.speed_m_s,
+            );
+            self.length_m += d.norm();
+            self.pose = Pose2::new(p.x, p.y, heading);
+        }
+    }
 }
 
 /// The cell of largest clearance in the whole grid (the first of them).
