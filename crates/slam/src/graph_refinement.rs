@@ -15,7 +15,7 @@
 //! of neighbouring beam ends), so a corridor constrains the pose across it and its heading,
 //! and leaves the distance along it to the odometry.
 
-use crate::config::SlamConfig;
+use crate::config::{GraphConfig, SlamConfig};
 use crate::grid::Grid;
 use crate::observation::{Observation, ScanPoints};
 use crate::pose_graph::{Constraint, PoseGraph};
@@ -23,71 +23,7 @@ use crate::scan_matcher;
 use hybridmap_geometry::{Pose2, angle_diff};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// Settings of the pose-graph refinement.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GraphConfig {
-    /// Refine the filter's path by the pose graph.
-    pub enabled: bool,
-    /// Earlier updates within this distance of an update (on the filter's path) are loop
-    /// closure candidates, metres.
-    pub loop_search_radius_m: f64,
-    /// ... once the robot has travelled at least this far since, metres.
-    pub loop_min_travel_m: f64,
-    /// A loop submap holds the updates within this travel of its centre update, metres.
-    pub submap_travel_m: f64,
-    /// A match is kept when at least this fraction of its beams fit the map.
-    pub min_matched_fraction: f64,
-    /// A loop closure may move the pose at most this far from the current estimate, metres...
-    pub max_loop_correction_m: f64,
-    /// ... and turn it at most this much, radians.
-    pub max_loop_turn_rad: f64,
-    /// A loop closure whose squared Mahalanobis error after optimization exceeds this is
-    /// dropped as a wrong match.
-    pub max_loop_chi2: f64,
-    /// The filter's path is kept when 90 % of the first loop closures agree with it within
-    /// this, metres.
-    pub consistent_gap_m: f64,
-    /// Rounds of loop closure search and optimization, each from the poses of the last.
-    pub rounds: usize,
-    /// Noise of one beam end across the surface it hit, metres.
-    pub beam_sigma_m: f64,
-    /// A match from the guess that fits at least this fraction of the beams is taken without
-    /// the coarse search.
-    pub clear_matched_fraction: f64,
-    /// A loop closure away from the current estimate must score this many times better than
-    /// the match at the estimate.
-    pub ambiguity_ratio: f64,
-    /// Beams are not independent: a match's information is divided by this.
-    pub beam_dependency: f64,
-    /// Gauss-Newton iterations at most.
-    pub iterations: usize,
-}
-
-impl Default for GraphConfig {
-    fn default() -> Self {
-        GraphConfig {
-            enabled: true,
-            loop_search_radius_m: 3.0,
-            loop_min_travel_m: 8.0,
-            submap_travel_m: 4.0,
-            min_matched_fraction: 0.3,
-            max_loop_correction_m: 1.0,
-            max_loop_turn_rad: 0.1,
-            max_loop_chi2: 25.0,
-            consistent_gap_m: 0.2,
-            rounds: 3,
-            clear_matched_fraction: 0.85,
-            ambiguity_ratio: 1.2,
-            beam_sigma_m: 0.05,
-            beam_dependency: 10.0,
-            iterations: 30,
-        }
-    }
-}
 
 /// Figures of the refinement.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

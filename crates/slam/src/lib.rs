@@ -29,8 +29,8 @@ pub mod pose_graph;
 mod scan_matcher;
 pub mod wall_correction;
 
-pub use config::SlamConfig;
-pub use graph_refinement::{GraphConfig, GraphStats};
+pub use config::{GraphConfig, SlamConfig};
+pub use graph_refinement::GraphStats;
 pub use grid::{Cell, Grid};
 pub use observation::{Observation, RangeScan, ScanPoints};
 pub use pipeline::{SlamError, SlamResult, SlamStats, run_slam};
