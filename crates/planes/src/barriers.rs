@@ -5,7 +5,7 @@
 
 use crate::assign::{distance, point};
 use crate::config::PlanesConfig;
-use crate::plane_grid::PlaneGrid;
+use crate::plane_grid::{BarrierEnds, PlaneGrid};
 use crate::region::RegionInfo;
 use hybridmap_geometry::Plane;
 
@@ -129,7 +129,12 @@ pub fn mark_barriers(
         let across = nalgebra::Vector2::new(-across.y, across.x) * grid.cell_m;
         for k in [-1.0, 0.0, 1.0] {
             let shift = across * k;
-            grid.mark_barrier(&(qa + shift), &(qb + shift), true, cfg.barrier_extension_m);
+            grid.mark_barrier(
+                &(qa + shift),
+                &(qb + shift),
+                BarrierEnds::Extended,
+                cfg.barrier_extension_m,
+            );
         }
     }
 }

@@ -84,6 +84,15 @@ pub struct Classification {
     pub ceiling_height_m: Option<f64>,
 }
 
+/// Which end of the heights a reference plane (floor or ceiling) is taken from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Extreme {
+    /// The lowest: the floor.
+    Lowest,
+    /// The highest: the ceiling.
+    Highest,
+}
+
 /// Classifies planes, `up` being the unit up direction.
 pub fn classify(facts: &[PlaneFacts], up: &Vector3, cfg: &PlanesConfig) -> Classification {
     let cos_h = cfg.horizontal_tolerance_deg.to_radians().cos();
@@ -108,7 +117,8 @@ pub fn classify(facts: &[PlaneFacts], up: &Vector3, cfg: &PlanesConfig) -> Class
         .iter()
         .filter(|f| horizontal(f) && f.area_m2 >= cfg.large_plane_m2)
         .collect();
-    let reference = |candidates: Vec<&&PlaneFacts>, lowest: bool| -> Option<f64> {
+    let reference = |candidates: Vec<&&PlaneFacts>, end: Extreme| -> Option<f64> {
+        let lowest = end == Extreme::Lowest;
         let extreme = candidates.iter().map(|f| f.height_m).fold(
             if lowest {
                 f64::INFINITY
@@ -130,7 +140,7 @@ pub fn classify(facts: &[PlaneFacts], up: &Vector3, cfg: &PlanesConfig) -> Class
             .iter()
             .filter(|f| lowest_wall >= f.height_m - slack)
             .collect(),
-        true,
+        Extreme::Lowest,
     );
     let ceiling_plane = reference(
         large
@@ -138,7 +148,7 @@ pub fn classify(facts: &[PlaneFacts], up: &Vector3, cfg: &PlanesConfig) -> Class
             .filter(|f| highest_wall <= f.height_m + slack)
             .filter(|f| floor_plane.is_none_or(|h| f.height_m > h + 1.0))
             .collect(),
-        false,
+        Extreme::Highest,
     );
     let floor = floor_plane.or(lowest_wall.is_finite().then_some(lowest_wall));
     let ceiling = ceiling_plane.or(highest_wall.is_finite().then_some(highest_wall));

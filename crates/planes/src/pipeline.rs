@@ -126,16 +126,15 @@ fn regions_in_cells(
         return Err(PlanesError::NoPoints);
     }
     let mut labels = vec![NO_PLANE; set.points.len()];
-    let (mut planes, _) = extract(
+    let mut planes = Vec::new();
+    extract(
         set,
         &finite,
-        cfg.cell_m,
-        0,
-        0,
+        Pass::Coarse,
         cfg,
+        &mut planes,
         &mut labels,
         stats,
-        false,
     );
     if cfg.fine_cell_m > 0.0 {
         // Small planes from the points left over, which then take back their points from
@@ -145,19 +144,7 @@ fn regions_in_cells(
             .copied()
             .filter(|&i| labels[i as usize] == NO_PLANE)
             .collect();
-        let first = planes.len();
-        let (fine, owned) = extract(
-            set,
-            &rest,
-            cfg.fine_cell_m,
-            1,
-            first,
-            cfg,
-            &mut labels,
-            stats,
-            true,
-        );
-        planes.extend(fine);
+        let owned = extract(set, &rest, Pass::Fine, cfg, &mut planes, &mut labels, stats);
         reassign_to_nearer(
             &set.points,
             cfg.fine_cell_m,
@@ -257,25 +244,58 @@ fn check(set: &ScanSet, cfg: &PlanesConfig) -> Result<(), PlanesError> {
     Ok(())
 }
 
+/// The two passes of steps 1-3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// Cells of [`PlanesConfig::cell_m`] over all finite points.
+    Coarse,
+    /// Cells of [`PlanesConfig::fine_cell_m`] over the points the coarse pass left over;
+    /// its cells are kept for the points to go to the nearer plane afterwards.
+    Fine,
+}
+
+impl Pass {
+    /// The pass's place in the [`Stats`] figures, and its RANSAC seed.
+    fn index(self) -> usize {
+        match self {
+            Pass::Coarse => 0,
+            Pass::Fine => 1,
+        }
+    }
+
+    /// The cell edge of the pass, metres.
+    fn cell_m(self, cfg: &PlanesConfig) -> f64 {
+        match self {
+            Pass::Coarse => cfg.cell_m,
+            Pass::Fine => cfg.fine_cell_m,
+        }
+    }
+
+    /// Whether the pass returns the cells around its regions (see [`OwnedCells`]).
+    fn keeps_owned_cells(self) -> bool {
+        self == Pass::Fine
+    }
+}
+
 /// One pass of cells, RANSAC + PCA, region growing and assignment over the points
-/// `indices`; labels the points `first..first + regions`; returns the regions' planes and,
-/// when `want_owned`, the cells around them (see [`OwnedCells`]; else none).
-#[allow(clippy::too_many_arguments)]
+/// `indices`; appends the regions' planes to `planes` and labels the points with their
+/// index there; returns, for [`Pass::Fine`], the cells around the regions (see
+/// [`OwnedCells`]; else none).
 fn extract(
     set: &ScanSet,
     indices: &[u32],
-    cell_m: f64,
-    pass: usize,
-    first: usize,
+    pass: Pass,
     cfg: &PlanesConfig,
+    planes: &mut Vec<Plane>,
     labels: &mut [i32],
     stats: &mut Stats,
-    want_owned: bool,
-) -> (Vec<Plane>, OwnedCells) {
-    let grid = CellGrid::build(&set.points, indices, cell_m);
-    let cell_planes = fit_cells(&set.points, &grid, cfg, pass as u64);
+) -> OwnedCells {
+    let first = planes.len();
+    let k = pass.index();
+    let grid = CellGrid::build(&set.points, indices, pass.cell_m(cfg));
+    let cell_planes = fit_cells(&set.points, &grid, cfg, k as u64);
     let (regions, cell_region) = grow_regions(&grid, &cell_planes, cfg);
-    let planes: Vec<Plane> = regions.iter().map(|r| r.fit.plane).collect();
+    let pass_planes: Vec<Plane> = regions.iter().map(|r| r.fit.plane).collect();
     let owners: Vec<Vec<u32>> = cell_region
         .iter()
         .map(|r| r.map(|r| vec![r]).unwrap_or_default())
@@ -283,21 +303,22 @@ fn extract(
     assign_points(
         &set.points,
         &grid,
-        &planes,
+        &pass_planes,
         &owners,
         cfg.inlier_m,
         first as i32,
         labels,
     );
-    stats.cells[pass] = grid.cells.len();
-    stats.cell_planes[pass] = cell_planes.iter().filter(|p| p.is_some()).count();
-    stats.regions[pass] = regions.len();
-    let owned = if want_owned {
+    stats.cells[k] = grid.cells.len();
+    stats.cell_planes[k] = cell_planes.iter().filter(|p| p.is_some()).count();
+    stats.regions[k] = regions.len();
+    let owned = if pass.keeps_owned_cells() {
         OwnedCells::new(&grid, &owners, first as u32)
     } else {
         OwnedCells::default()
     };
-    (planes, owned)
+    planes.extend(pass_planes);
+    owned
 }
 
 /// The box around each scan's sensor and points: no beam of the scan leaves it.

@@ -24,6 +24,24 @@ enum Extension {
     Unobserved,
 }
 
+/// Whether a barrier goes on beyond the ends of its segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BarrierEnds {
+    /// It ends where its segment ends.
+    Exact,
+    /// It goes on beyond both ends (see [`PlaneGrid::mark_barrier`]).
+    Extended,
+}
+
+/// How the searches of [`PlaneGrid::components`] count cells in shadow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Shadow {
+    /// As unobserved: crossing them costs.
+    Unobserved,
+    /// As observed: paths cross them free of cost.
+    Free,
+}
+
 /// Largest raster, in cells; beyond it the cells grow.
 const MAX_CELLS: usize = 8_000_000;
 
@@ -101,11 +119,12 @@ impl PlaneGrid {
     }
 
     /// Marks the cells a segment passes through as barrier, 4-connected so that no path
-    /// slips through it diagonally. With `extend`, the barrier goes on beyond both ends:
+    /// slips through it diagonally. With [`BarrierEnds::Extended`], the barrier goes on
+    /// beyond both ends:
     /// for `forced_m` through any cell the plane was not seen through (a wall seen only in
     /// part likely goes on a little), then through cells where nothing was observed, up to
     /// the first observed cell.
-    pub fn mark_barrier(&mut self, a: &Point2, b: &Point2, extend: bool, forced_m: f64) {
+    pub fn mark_barrier(&mut self, a: &Point2, b: &Point2, ends: BarrierEnds, forced_m: f64) {
         let length = (b - a).norm();
         let step = 0.25 * self.cell_m;
         let steps = ((length / step).ceil() as usize).max(1);
@@ -123,7 +142,7 @@ impl PlaneGrid {
             let q = a + (b - a) * (s as f64 / steps as f64);
             previous = self.mark_step(&q, previous, Extension::Always);
         }
-        if !extend || length < 1e-9 {
+        if ends == BarrierEnds::Exact || length < 1e-9 {
             return;
         }
         let dir = (b - a) / length;
@@ -235,15 +254,16 @@ impl PlaneGrid {
 
     /// For each cell, the fewest unobserved cells a path from a seed crosses to reach it
     /// (`u32::MAX`: none within `bridge_cells`), by a 0-1 breadth-first search. Occupied
-    /// cells cost nothing; cells in shadow cost nothing when `shadow_free`, else count as
+    /// cells cost nothing; cells in shadow cost nothing with [`Shadow::Free`], else count as
     /// unobserved.
     fn reach_from(
         &self,
         seeds: impl Iterator<Item = usize>,
-        shadow_free: bool,
+        shadow: Shadow,
         min_beams: u32,
         bridge_cells: usize,
     ) -> Vec<u32> {
+        let shadow_free = shadow == Shadow::Free;
         let mut reach = vec![u32::MAX; self.width * self.height];
         if !shadow_free {
             // Every cell a path may enter free of cost is occupied, so a seed already: the
@@ -308,15 +328,15 @@ impl PlaneGrid {
         let seeds =
             || (0..n_cells).filter(|&c| self.occupied[c] > 0 && self.passable(c, min_beams));
         // Strict sets: shadow counts as unobserved.
-        let reach = self.reach_from(seeds(), false, min_beams, bridge_cells);
+        let reach = self.reach_from(seeds(), Shadow::Unobserved, min_beams, bridge_cells);
         let (strict, sizes) = self.strict_sets(&reach);
         // Large sets reach on through shadow, taking in the sets they meet.
         let mut parent: Vec<usize> = (0..sizes.len()).collect();
         let large = |c: usize| strict[c] >= 0 && sizes[strict[c] as usize] >= large_cells;
         // Most small planes have no large set, and nothing to reach on from.
         if sizes.iter().any(|&s| s >= large_cells) {
-            let reach_large =
-                self.reach_from(seeds().filter(|&c| large(c)), true, min_beams, bridge_cells);
+            let large_seeds = seeds().filter(|&c| large(c));
+            let reach_large = self.reach_from(large_seeds, Shadow::Free, min_beams, bridge_cells);
             self.join_through_shadow(&reach_large, &strict, large, &mut parent);
         }
         let mut label = number_sets(&strict, &mut parent);
@@ -498,7 +518,7 @@ mod tests {
         for _ in 0..300 {
             let (a, b) = (Point2::new(next(), next()), Point2::new(next(), next()));
             let mut clipped = grid();
-            clipped.mark_barrier(&a, &b, false, 0.0);
+            clipped.mark_barrier(&a, &b, BarrierEnds::Exact, 0.0);
             // Every sample of the segment, as before the clipping.
             let mut whole = grid();
             let steps = (((b - a).norm() / (0.25 * whole.cell_m)).ceil() as usize).max(1);
@@ -526,7 +546,12 @@ mod tests {
         assert_eq!(l[a], l[b]);
         // A barrier across the gap (and the margin): two.
         let mut split = g.clone();
-        split.mark_barrier(&Point2::new(0.5, 0.3), &Point2::new(0.51, 0.6), true, 0.0);
+        split.mark_barrier(
+            &Point2::new(0.5, 0.3),
+            &Point2::new(0.51, 0.6),
+            BarrierEnds::Extended,
+            0.0,
+        );
         let l = split.components(1, 100, 0);
         assert!(l[a] >= 0 && l[b] >= 0 && l[a] != l[b]);
         // Seen through across the whole raster between them: two.
