@@ -76,7 +76,7 @@ EOF
 
 rows=()
 row() { rows+=("$(printf '%-30s %9s %8s %8s %7s %10s %11s %7s %7s  %s' "$@")"); }
-row input points ours_s s/Mpoint peakMB o3d_loop_s o3d_patch_s x_loop x_patch "precision recall labels rect(centre/size yaw)"
+row input points ours_s s/Mpoint peakMB o3d_loop_s o3d_patch_s x_loop x_patch "precision recall labels rect(center/size yaw)"
 
 compare() {
   # compare NAME POINTS CLOUD_FOR_OPEN3D ACCURACY [--skip-patches]

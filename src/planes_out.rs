@@ -106,7 +106,7 @@ pub struct WallJson {
 /// The room rectangle.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct RoomJson {
-    /// Centre `[x, y]`, metres.
+    /// Center `[x, y]`, metres.
     pub center: [f64; 2],
     /// Orientation of the `width` side, radians in `(-pi/4, pi/4]`.
     pub yaw: f64,

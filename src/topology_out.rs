@@ -75,7 +75,7 @@ pub struct MapJson {
 /// A room's rectangle in `topology.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RectangleJson {
-    /// Centre, metres.
+    /// Center, metres.
     pub center: [f64; 2],
     /// Direction of the `width` side, radians.
     pub yaw: f64,

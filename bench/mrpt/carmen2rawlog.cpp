@@ -7,7 +7,7 @@
 // * CObservation2DRangeScan: n beams over 180 degrees starting at -pi/2; the increment is
 //   pi/(n-1) for odd n (the last beam at +pi/2) and pi/n for even n (the last beam one
 //   increment short of +pi/2). MRPT spreads a scan symmetrically over [-aperture/2,
-//   +aperture/2], so aperture = (n-1)*increment and the scan's centre offset
+//   +aperture/2], so aperture = (n-1)*increment and the scan's center offset
 //   (-pi/2 + aperture/2) is folded into the sensor yaw.
 // * sensorPose = robot_from_laser = inverse(odom pose) * laser pose, from the line's own
 //   fields (identity for the real logs, x = +0.28 m for the simulator's front laser).
@@ -296,7 +296,7 @@ int main(int argc, char** argv)
 			const size_t n = sc.ranges.size();
 			const double inc = (n % 2 == 1) ? M_PI / double(n - 1) : M_PI / double(n);
 			const double aperture = inc * double(n - 1);
-			const double centre = -M_PI / 2 + aperture / 2;  // 0 for odd n
+			const double center = -M_PI / 2 + aperture / 2;  // 0 for odd n
 			const mrpt::poses::CPose2D laser(sc.lx, sc.ly, wrap(sc.lth));
 			// inverse(odom) * laser:
 			const mrpt::poses::CPose2D robotFromLaser = laser - frameOdom;
@@ -309,7 +309,7 @@ int main(int argc, char** argv)
 			obs->maxRange = static_cast<float>(maxRange);
 			obs->stdError = static_cast<float>(o.stdError);
 			obs->sensorPose = mrpt::poses::CPose3D(mrpt::poses::CPose2D(
-				robotFromLaser.x(), robotFromLaser.y(), wrap(robotFromLaser.phi() + centre)));
+				robotFromLaser.x(), robotFromLaser.y(), wrap(robotFromLaser.phi() + center)));
 			obs->resizeScan(n);
 			for (size_t i = 0; i < n; i++)
 			{

@@ -60,7 +60,7 @@ enum What {
     },
     /// A topological map against a simulated world's truth: rooms matched one to one by
     /// the IoU of their rectangles with the true rooms' free rectangles (between the faces
-    /// of their walls), doors by their centres.
+    /// of their walls), doors by their centers.
     Topology {
         /// The map: a `topology.json` as `hybridmap rooms` or `hybridmap map` writes it.
         topology: PathBuf,
@@ -69,7 +69,7 @@ enum What {
         /// A room matches a true room from this IoU on.
         #[arg(long, value_name = "IOU", default_value_t = 0.5)]
         min_iou: f64,
-        /// A found door matches a true one within this distance of its centre, metres.
+        /// A found door matches a true one within this distance of its center, metres.
         #[arg(long, value_name = "M", default_value_t = 0.5)]
         door_tolerance: f64,
         /// Print JSON instead of text.
@@ -253,7 +253,7 @@ pub fn evaluate_rooms(
             let true_doors = true_doors(&map_free, &truth_free, w, h, 3);
             let found_doors: Vec<(f64, f64)> = doors_of_labels(&found, w, h, 2)
                 .into_iter()
-                .map(|d| d.centre)
+                .map(|d| d.center)
                 .collect();
             Some(door_scores(
                 &found_doors,

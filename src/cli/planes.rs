@@ -157,7 +157,7 @@ fn print_summary(scans: usize, set: &ScanSet, map: &PlaneMap, evaluation: Option
     );
     match map.outline.room {
         Some(r) => println!(
-            "room         centre ({:.3}, {:.3}), {:.3} x {:.3} m, yaw {:.2} deg",
+            "room         center ({:.3}, {:.3}), {:.3} x {:.3} m, yaw {:.2} deg",
             r.center[0],
             r.center[1],
             r.width,
@@ -182,7 +182,7 @@ fn print_summary(scans: usize, set: &ScanSet, map: &PlaneMap, evaluation: Option
         );
         if let Some(r) = e.room_errors {
             println!(
-                "room errors  centre {:.3} m, width {:.3} m, depth {:.3} m, yaw {:.2} deg",
+                "room errors  center {:.3} m, width {:.3} m, depth {:.3} m, yaw {:.2} deg",
                 r.center_m, r.width_m, r.depth_m, r.yaw_deg
             );
         }

@@ -18,7 +18,7 @@ use serde::Serialize;
 pub const WALL_CUT_M: f64 = 0.5;
 /// A wall sample is found when an occupied cell lies this near, metres.
 pub const WALL_TOLERANCE_M: f64 = 0.1;
-/// A found table top matches a true one when its centre lies inside it or this near.
+/// A found table top matches a true one when its center lies inside it or this near.
 pub const TABLE_TOLERANCE_M: f64 = 0.3;
 /// A true table top is observable when the sweeps put at least this many points on it
 /// (tops near a wall, seen at grazing angles from the stops, get a few dozen).
@@ -102,7 +102,7 @@ pub fn evaluate(truth: &RunTruth, result: &HybridRun) -> Result<MapEvaluation, E
         let doors: Vec<FoundDoor> = doors
             .into_iter()
             .map(|d| FoundDoor {
-                centre: world_from_map.transform_point(d.centre),
+                center: world_from_map.transform_point(d.center),
                 ..d
             })
             .collect();
@@ -205,7 +205,7 @@ fn transform_polygon(pose: &Pose2, polygon: &Polygon2) -> Polygon2 {
     )
 }
 
-/// Whether an occupied cell of `map` has its centre within `radius_m` of `p`.
+/// Whether an occupied cell of `map` has its center within `radius_m` of `p`.
 fn occupied_near(map: &OccupancyMap, p: Point2, radius_m: f64) -> bool {
     let res = map.resolution_m;
     let reach = (radius_m / res).ceil() as i64;
@@ -230,8 +230,8 @@ fn occupied_near(map: &OccupancyMap, p: Point2, radius_m: f64) -> bool {
     false
 }
 
-/// Matches found table tops (centre, height) to true ones (outline, height, observable), each used once,
-/// the found centre inside the outline or within [`TABLE_TOLERANCE_M`] of it.
+/// Matches found table tops (center, height) to true ones (outline, height, observable), each used once,
+/// the found center inside the outline or within [`TABLE_TOLERANCE_M`] of it.
 fn score_tables(truth: &[(Polygon2, f64, bool)], found: &[(Point2, f64)]) -> TableScores {
     let mut used = vec![false; found.len()];
     let mut errors = Vec::new();

@@ -352,7 +352,7 @@ pub fn true_room_rectangle(outline: &Polygon2, walls: &[&Surface]) -> Option<Roo
 /// How far a found rectangle is from the true one.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RectangleErrors {
-    /// Distance of the centres, metres.
+    /// Distance of the centers, metres.
     pub center_m: f64,
     /// Difference of the widths (the sides matched modulo 90 degrees), metres.
     pub width_m: f64,

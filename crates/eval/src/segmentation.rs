@@ -67,13 +67,13 @@ pub fn room_scores(found: &[u32], truth: &[u32]) -> RoomScores {
     }
 }
 
-/// A door as a group of cells, with its centre in cell units (`col + 0.5`, `row + 0.5`).
+/// A door as a group of cells, with its center in cell units (`col + 0.5`, `row + 0.5`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DoorCells {
     /// The cells, row-major indices.
     pub cells: Vec<usize>,
-    /// Mean of the cell centres, `(col, row)`.
-    pub centre: (f64, f64),
+    /// Mean of the cell centers, `(col, row)`.
+    pub center: (f64, f64),
 }
 
 fn cell_groups(mark: &[bool], width: usize, height: usize, min_cells: usize) -> Vec<DoorCells> {
@@ -103,7 +103,7 @@ fn cell_groups(mark: &[bool], width: usize, height: usize, min_cells: usize) -> 
             let k = cells.len() as f64;
             groups.push(DoorCells {
                 cells,
-                centre: (sc / k, sr / k),
+                center: (sc / k, sr / k),
             });
         }
     }
@@ -169,8 +169,8 @@ pub struct DoorScores {
     pub f1: f64,
 }
 
-/// Matches found door centres (cell units) one-to-one to true doors, nearest first: a pair
-/// matches when the found centre lies within `tolerance_cells` of one of the true door's
+/// Matches found door centers (cell units) one-to-one to true doors, nearest first: a pair
+/// matches when the found center lies within `tolerance_cells` of one of the true door's
 /// cells.
 pub fn door_scores(
     found: &[(f64, f64)],
@@ -252,7 +252,7 @@ mod tests {
         let labels: Vec<u32> = (0..18).map(|i| if i % w < 3 { 1 } else { 2 }).collect();
         let found = doors_of_labels(&labels, w, 3, 2);
         assert_eq!(found.len(), 1);
-        let s = door_scores(&[found[0].centre], &truth, w, 2.0);
+        let s = door_scores(&[found[0].center], &truth, w, 2.0);
         assert_eq!((s.matched, s.f1), (1, 1.0));
         let far = door_scores(&[(0.5, 0.5)], &truth, w, 2.0);
         assert_eq!((far.matched, far.precision, far.recall), (0, 0.0, 0.0));

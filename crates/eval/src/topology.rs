@@ -1,6 +1,6 @@
 //! Topological maps against the truth: rooms matched one to one by the IoU of the found
 //! room's rectangle (the paper's room model) with the true room's outline, and doors matched
-//! by their centres between the matched rooms.
+//! by their centers between the matched rooms.
 
 use hybridmap_geometry::{Point2, Polygon2};
 use serde::Serialize;
@@ -22,7 +22,7 @@ pub struct TrueDoor {
     /// Its id in the truth.
     pub id: u32,
     /// The middle of the doorway, map frame.
-    pub centre: Point2,
+    pub center: Point2,
     /// The true rooms it joins.
     pub rooms: [u32; 2],
 }
@@ -40,7 +40,7 @@ pub struct FoundRoom {
 #[derive(Debug, Clone)]
 pub struct FoundDoor {
     /// The middle of the doorway, map frame.
-    pub centre: Point2,
+    pub center: Point2,
     /// The found rooms it joins.
     pub rooms: [u32; 2],
 }
@@ -63,10 +63,10 @@ pub struct RoomMatch {
 pub struct DoorMatch {
     /// The true door's id.
     pub truth_id: u32,
-    /// Whether a found door joins the rooms matched to its two rooms near its centre.
+    /// Whether a found door joins the rooms matched to its two rooms near its center.
     pub found: bool,
-    /// Distance from the true centre to the matched door's, metres (`None` when not found).
-    pub centre_error_m: Option<f64>,
+    /// Distance from the true center to the matched door's, metres (`None` when not found).
+    pub center_error_m: Option<f64>,
 }
 
 /// Scores of a topological map.
@@ -92,7 +92,7 @@ pub struct TopologyScores {
 
 /// Matches `found` rooms to `truth` rooms one to one, largest IoU first, pairs under
 /// `min_iou` left apart; then each true door to a found door between the matched rooms
-/// whose centre lies within `door_tolerance_m` of the true one (nearest first).
+/// whose center lies within `door_tolerance_m` of the true one (nearest first).
 pub fn score_topology(
     truth: &[TrueRoom],
     true_doors: &[TrueDoor],
@@ -152,7 +152,7 @@ pub fn score_topology(
                         !door_used[*k]
                             && [f.rooms[0].min(f.rooms[1]), f.rooms[0].max(f.rooms[1])] == wanted
                     })
-                    .map(|(k, f)| (k, (f.centre - d.centre).norm()))
+                    .map(|(k, f)| (k, (f.center - d.center).norm()))
                     .filter(|&(_, dist)| dist <= door_tolerance_m)
                     .min_by(|a, b| a.1.total_cmp(&b.1))
             });
@@ -162,7 +162,7 @@ pub fn score_topology(
             DoorMatch {
                 truth_id: d.id,
                 found: best.is_some(),
-                centre_error_m: best.map(|(_, dist)| dist),
+                center_error_m: best.map(|(_, dist)| dist),
             }
         })
         .collect();
@@ -203,7 +203,7 @@ mod tests {
             ],
             vec![TrueDoor {
                 id: 7,
-                centre: Point2::new(5.0, 2.0),
+                center: Point2::new(5.0, 2.0),
                 rooms: [2, 1],
             }],
         )
@@ -223,7 +223,7 @@ mod tests {
             },
         ];
         let found_doors = vec![FoundDoor {
-            centre: Point2::new(5.05, 2.2),
+            center: Point2::new(5.05, 2.2),
             rooms: [10, 11],
         }];
         let s = score_topology(&truth, &doors, &found, &found_doors, 0.5, 0.5);
@@ -234,7 +234,7 @@ mod tests {
         assert!((s.rooms[0].iou - iou).abs() < 1e-9);
         assert!((s.min_iou - iou).abs() < 1e-9);
         assert_eq!((s.doors_found, s.extra_doors, s.extra_rooms), (1, 0, 0));
-        let error = s.doors[0].centre_error_m.expect("the door is found");
+        let error = s.doors[0].center_error_m.expect("the door is found");
         assert!((error - 0.05f64.hypot(0.2)).abs() < 1e-9);
     }
 
@@ -273,11 +273,11 @@ mod tests {
             },
         ];
         let wrong = [FoundDoor {
-            centre: Point2::new(5.0, 2.0),
+            center: Point2::new(5.0, 2.0),
             rooms: [1, 3],
         }];
         let far = [FoundDoor {
-            centre: Point2::new(5.0, 3.0),
+            center: Point2::new(5.0, 3.0),
             rooms: [1, 2],
         }];
         let s = score_topology(&truth, &doors, &found, &wrong, 0.5, 0.5);

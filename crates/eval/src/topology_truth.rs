@@ -28,7 +28,7 @@ pub fn true_topology(world: &WorldTruth) -> (Vec<TrueRoom>, Vec<TrueDoor>) {
         .iter()
         .map(|d| TrueDoor {
             id: d.id,
-            centre: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
+            center: nalgebra::center(&point(d.segment[0]), &point(d.segment[1])),
             rooms: d.rooms,
         })
         .collect();
@@ -56,7 +56,7 @@ pub fn found(
             .map(|(id, rectangle)| FoundRoom { id, rectangle })
             .collect(),
         doors
-            .map(|(centre, rooms)| FoundDoor { centre, rooms })
+            .map(|(center, rooms)| FoundDoor { center, rooms })
             .collect(),
     )
 }

@@ -34,7 +34,7 @@ pub struct RoomTruth {
     pub name: String,
     /// Kind (office, hallway, lab...).
     pub kind: String,
-    /// Outline on the walls' centre lines, `[x, y]`.
+    /// Outline on the walls' center lines, `[x, y]`.
     pub polygon: Vec<[f64; 2]>,
     /// Area inside the outline, square metres.
     pub area_m2: f64,
@@ -49,7 +49,7 @@ pub struct RoomTruth {
 pub struct DoorTruth {
     /// Id, from 1.
     pub id: u32,
-    /// The clear gap on the wall's centre line, `[[x, y], [x, y]]`.
+    /// The clear gap on the wall's center line, `[[x, y], [x, y]]`.
     pub segment: [[f64; 2]; 2],
     /// Clear width, metres.
     pub width_m: f64,

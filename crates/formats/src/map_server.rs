@@ -88,7 +88,7 @@ impl OccupancyMap {
         (col < self.width && row < self.height).then_some((col, row))
     }
 
-    /// The world coordinates of the centre of cell `(col, row)`; the origin's yaw is applied.
+    /// The world coordinates of the center of cell `(col, row)`; the origin's yaw is applied.
     pub fn cell_center(&self, col: usize, row: usize) -> (f64, f64) {
         let local = Point2::new(
             (col as f64 + 0.5) * self.resolution_m,

@@ -51,7 +51,7 @@ impl GridFrame {
         self.index_of_grid(c, r)
     }
 
-    /// The world centre of cell `index`.
+    /// The world center of cell `index`.
     pub fn cell_center(&self, index: usize) -> Point2 {
         let (c, r) = (index % self.width, index / self.width);
         self.origin.transform_point(Point2::new(
@@ -225,12 +225,15 @@ pub fn hybrid_grid(
     hybrid
 }
 
+/// An occupied cell in ROS occupancy (`nav_msgs/OccupancyGrid`).
+const OCCUPIED: i8 = 100;
+
 impl HybridGrid {
     fn occupy(&mut self, i: usize) {
-        if self.cells[i] != 100 {
+        if self.cells[i] != OCCUPIED {
             self.added[i] = true;
         }
-        self.cells[i] = 100;
+        self.cells[i] = OCCUPIED;
         self.rejected[i] = false;
     }
 
@@ -327,7 +330,7 @@ fn clip_to_box(
     (t0 < t1).then_some((t0, t1))
 }
 
-/// The cells of `frame` whose centres lie inside `polygon`.
+/// The cells of `frame` whose centers lie inside `polygon`.
 fn cells_inside(frame: &GridFrame, polygon: &Polygon2) -> Vec<usize> {
     let Some((lo, hi)) = polygon.bounds() else {
         return Vec::new();

@@ -26,7 +26,7 @@ pub struct Place {
     pub outline: Polygon2,
     /// Area of the surface, square metres.
     pub area_m2: f64,
-    /// The centre of the outline, map frame.
+    /// The center of the outline, map frame.
     pub centroid: Point2,
     /// The plane it came from (an id of the planes it was taken from).
     pub plane: usize,

@@ -69,9 +69,9 @@ pub fn refine_rectangles(
         ];
         let mut moves = [0.0f64; 4];
         for (k, &(out, along, half_out, half_along)) in sides.iter().enumerate() {
-            let centre = r.center;
-            let side_offset = centre.coords.dot(&out) + half_out;
-            let side_mid = centre.coords.dot(&along);
+            let center = r.center;
+            let side_offset = center.coords.dot(&out) + half_out;
+            let side_mid = center.coords.dot(&along);
             let best = walls
                 .iter()
                 .filter_map(|w| {
@@ -90,7 +90,7 @@ pub fn refine_rectangles(
                     (overlap >= config.min_overlap * 2.0 * half_along).then_some(d)
                 })
                 .filter(|&d| {
-                    free_fraction(space, centre, out, along, side_offset, half_along, d)
+                    free_fraction(space, center, out, along, side_offset, half_along, d)
                         <= config.max_free_fraction
                 })
                 .min_by(f64::total_cmp);
@@ -103,7 +103,7 @@ pub fn refine_rectangles(
                 });
             }
         }
-        // Apply: each side moves out on its own, the centre follows by half.
+        // Apply: each side moves out on its own, the center follows by half.
         r.width += moves[0] + moves[1];
         r.depth += moves[2] + moves[3];
         r.center += u * (0.5 * (moves[0] - moves[1])) + v * (0.5 * (moves[2] - moves[3]));
@@ -115,7 +115,7 @@ pub fn refine_rectangles(
 /// it, over the side's middle 80 %, that is free space; 1 when none of it is in the grid.
 fn free_fraction(
     space: &FreeSpace,
-    centre: Point2,
+    center: Point2,
     out: Vector2,
     along: Vector2,
     side_offset: f64,
@@ -123,7 +123,7 @@ fn free_fraction(
     depth: f64,
 ) -> f64 {
     let step = space.resolution_m;
-    let base = centre + out * (side_offset - centre.coords.dot(&out));
+    let base = center + out * (side_offset - center.coords.dot(&out));
     let (mut free, mut total) = (0usize, 0usize);
     let (na, nd) = (
         ((1.6 * half_along) / step).ceil() as usize,

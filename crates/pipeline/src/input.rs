@@ -10,8 +10,8 @@ pub struct RunInput {
     pub scans: Vec<RangeScan>,
     /// The scan stops in order.
     pub stops: Vec<StopInput>,
-    /// Where the rotating 3D scanner's centre sits in the robot frame (origin on the floor
-    /// under the robot's centre, REP-103), metres: `robot_from_scanner` applied to the
+    /// Where the rotating 3D scanner's center sits in the robot frame (origin on the floor
+    /// under the robot's center, REP-103), metres: `robot_from_scanner` applied to the
     /// scanner's origin.
     pub scanner_in_robot_m: Point3,
 }

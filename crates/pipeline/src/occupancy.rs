@@ -1,12 +1,13 @@
 //! Conversions between the stages' grids and ROS map_server maps.
 
-use hybridmap_formats::map_server::OccupancyMap;
+use hybridmap_formats::map_server::{FREE, OCCUPIED, OccupancyMap, UNKNOWN};
 use hybridmap_geometry::Pose2;
 use hybridmap_slam::Grid;
 use hybridmap_topology::free_space::FreeSpace;
 
 /// The observed part of a SLAM grid as a trinary map: a cell whose hit ratio exceeds
-/// `occupied_ratio` is occupied (100), any other observed cell free (0), the rest unknown.
+/// `occupied_ratio` is occupied ([`OCCUPIED`]), any other observed cell free ([`FREE`]), the
+/// rest unknown ([`UNKNOWN`]).
 pub fn occupancy_map(grid: &Grid, occupied_ratio: f64) -> OccupancyMap {
     let res = grid.resolution_m();
     let Some((lo, hi)) = grid.observed_bounds() else {
@@ -19,12 +20,12 @@ pub fn occupancy_map(grid: &Grid, occupied_ratio: f64) -> OccupancyMap {
         };
     };
     let (width, height) = ((hi.0 - lo.0 + 1) as usize, (hi.1 - lo.1 + 1) as usize);
-    let mut cells = vec![-1i8; width * height];
+    let mut cells = vec![UNKNOWN; width * height];
     for row in 0..height {
         for col in 0..width {
             let cell = grid.get((lo.0 + col as i32, lo.1 + row as i32));
             if let Some(p) = cell.occupancy() {
-                cells[row * width + col] = if p > occupied_ratio { 100 } else { 0 };
+                cells[row * width + col] = if p > occupied_ratio { OCCUPIED } else { FREE };
             }
         }
     }

@@ -133,12 +133,12 @@ impl BeamIndex {
         let el_hi = dz_top.atan2(if dz_top > 0.0 { near } else { far });
         let el_lo = dz_bottom.atan2(if dz_bottom > 0.0 { far } else { near });
         // Azimuth: the footprint's corners bound it, the sensor being outside the footprint;
-        // measured from the direction to its centre, so no range wraps.
-        let centre = ((lo.y + hi.y) / 2.0 - oy).atan2((lo.x + hi.x) / 2.0 - ox);
+        // measured from the direction to its center, so no range wraps.
+        let center = ((lo.y + hi.y) / 2.0 - oy).atan2((lo.x + hi.x) / 2.0 - ox);
         let (mut az_lo, mut az_hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for (x, y) in [(lo.x, lo.y), (lo.x, hi.y), (hi.x, lo.y), (hi.x, hi.y)] {
             let a = (y - oy).atan2(x - ox);
-            let rel = (a - centre + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            let rel = (a - center + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
                 - std::f64::consts::PI;
             az_lo = az_lo.min(rel);
             az_hi = az_hi.max(rel);
@@ -156,8 +156,8 @@ impl BeamIndex {
                 ELEVATION_BINS,
             ),
         );
-        let first = ((centre + az_lo + std::f64::consts::PI) / BIN_RAD).floor() as i64 - 1;
-        let last = ((centre + az_hi + std::f64::consts::PI) / BIN_RAD).floor() as i64 + 1;
+        let first = ((center + az_lo + std::f64::consts::PI) / BIN_RAD).floor() as i64 - 1;
+        let last = ((center + az_hi + std::f64::consts::PI) / BIN_RAD).floor() as i64 + 1;
         let a_count = ((last - first + 1).max(1) as usize).min(AZIMUTH_BINS);
         let a_first = first.rem_euclid(AZIMUTH_BINS as i64) as usize;
         for e in e_lo..=e_hi {
@@ -174,7 +174,7 @@ impl BeamIndex {
     /// spans more of a circle of azimuth, every bin is visited.
     pub fn for_each_heading(&self, towards: &Vector3, mut f: impl FnMut(u32, &[f32; 3])) {
         let slack = BIN_RADIUS_RAD.sin();
-        // The bins' centre directions, from one sine and cosine per row and per column.
+        // The bins' center directions, from one sine and cosine per row and per column.
         let azimuths: Vec<(f64, f64)> = (0..AZIMUTH_BINS)
             .map(|a| ((a as f64 + 0.5) * BIN_RAD - std::f64::consts::PI).sin_cos())
             .collect();
@@ -187,8 +187,8 @@ impl BeamIndex {
                 if self.start[b] == self.start[b + 1] {
                     continue;
                 }
-                let centre = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
-                if wide || centre.dot(towards) >= -slack {
+                let center = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
+                if wide || center.dot(towards) >= -slack {
                     self.visit_bin(b, &mut f);
                 }
             }
@@ -204,7 +204,7 @@ impl BeamIndex {
     }
 }
 
-/// No direction in a bin is farther from its centre than this, radians (half the diagonal,
+/// No direction in a bin is farther from its center than this, radians (half the diagonal,
 /// widened a little).
 const BIN_RADIUS_RAD: f64 = 0.75 * BIN_RAD;
 

@@ -92,7 +92,7 @@ impl LoosePoints {
     pub fn for_each_near(&self, plane: &Plane, tolerance_m: f64, mut f: impl FnMut(u32)) {
         let [nx, ny, nz] = self.dims;
         let n = plane.normal;
-        // How far a bucket's points lie from its centre along the normal, at most.
+        // How far a bucket's points lie from its center along the normal, at most.
         let half = 0.5 * self.bucket_m * (n.x.abs() + n.y.abs() + n.z.abs());
         for z in 0..nz {
             for y in 0..ny {

@@ -39,7 +39,7 @@ pub struct OutlineSegment {
 /// A rectangle in the plane: the room.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RoomRectangle {
-    /// Centre `[x, y]`, metres.
+    /// Center `[x, y]`, metres.
     pub center: [f64; 2],
     /// Direction of the `width` side, radians in `(-pi/4, pi/4]`.
     pub yaw: f64,
@@ -64,9 +64,9 @@ pub struct Outline {
 struct Cluster {
     /// Visible length, metres.
     length: f64,
-    /// Mean offset from the centre along the side's normal.
+    /// Mean offset from the center along the side's normal.
     offset: f64,
-    /// Angular span of the lines' segments from the centre.
+    /// Angular span of the lines' segments from the center.
     span: [f64; 2],
     /// The runs of rays ending on them.
     runs: Vec<(Point2, Point2)>,
@@ -202,7 +202,7 @@ fn fit_rectangle(lines: &[WallLine], runs: &[Run], center: &Point2) -> Option<Ro
                     candidates.push((i, offset, w));
                 }
             }
-            // Angles as seen from the centre, zero straight towards this side.
+            // Angles as seen from the center, zero straight towards this side.
             let forward = *normal * sign;
             let left = Vector2::new(-forward.y, forward.x);
             let angle = |p: &Point2| {
@@ -312,7 +312,7 @@ mod tests {
             let (s, c) = yaw.sin_cos();
             [1.0 + c * p[0] - s * p[1], 2.0 + s * p[0] + c * p[1]]
         };
-        // A 5 x 4 room centred at (1, 2); the walls stop short of two corners.
+        // A 5 x 4 room centered at (1, 2); the walls stop short of two corners.
         let walls = [
             line(rot([-2.5, -2.0]), rot([1.5, -2.0]), 0),
             line(rot([2.5, -1.0]), rot([2.5, 2.0]), 1),

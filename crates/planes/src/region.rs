@@ -18,7 +18,7 @@ pub struct RegionInfo {
     pub fit: PlaneFit,
     /// The hull of its points in its own plane.
     pub hull: Hull,
-    /// Its footprint: the centres of the cells of [`FOOTPRINT_CELL_M`] in its plane that
+    /// Its footprint: the centers of the cells of [`FOOTPRINT_CELL_M`] in its plane that
     /// hold its points, sorted. Where it reaches and how far it extends, at a fraction of
     /// the cost of its points.
     pub footprint: Vec<hybridmap_geometry::Point3>,

@@ -14,11 +14,11 @@ use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use hybridmap_sim::{NoProgress, SimConfig, simulate};
 use hybridmap_world::{SurfaceLabel, World};
 
-/// A piece of furniture in the room's own frame: kind, centre `[x, y]` from the room's
-/// centre, yaw in degrees relative to the room, optional size.
+/// A piece of furniture in the room's own frame: kind, center `[x, y]` from the room's
+/// center, yaw in degrees relative to the room, optional size.
 struct Piece(&'static str, [f64; 2], f64, Option<[f64; 3]>);
 
-/// A rectangular room of `width` x `depth` centred at `center`, turned by `yaw_deg`, with
+/// A rectangular room of `width` x `depth` centered at `center`, turned by `yaw_deg`, with
 /// walls on its outline, the furniture placed in its frame and one scan stop at `stop`
 /// (room frame).
 fn room_world(

@@ -407,7 +407,7 @@ fn stop_planes(s: &mut String, run: &HybridRun) {
 
 /// The table tops and shelves.
 fn places_table(s: &mut String, run: &HybridRun) {
-    s.push_str("<h2>Places</h2>\n<table>\n<tr><th>kind</th><th>room</th><th>height</th><th>area</th><th>centre</th></tr>\n");
+    s.push_str("<h2>Places</h2>\n<table>\n<tr><th>kind</th><th>room</th><th>height</th><th>area</th><th>center</th></tr>\n");
     for p in &run.places {
         row(
             s,

@@ -40,7 +40,7 @@ impl Default for SimConfig {
 pub struct PlanarScannerConfig {
     /// Beams per scan over the field of view (361 = 0.5 degree steps over 180 degrees).
     pub beams: usize,
-    /// Field of view, degrees, centred on the scanner's x axis.
+    /// Field of view, degrees, centered on the scanner's x axis.
     pub fov_deg: f64,
     /// Height of the scan plane above the floor, metres.
     pub height_m: f64,
@@ -78,15 +78,15 @@ impl Default for PlanarScannerConfig {
 }
 
 /// The rotating scanner: a planar scanner with a vertical fan, panned about the vertical
-/// axis. At a stop it sweeps four times, the sweeps' centre headings 90 degrees apart.
+/// axis. At a stop it sweeps four times, the sweeps' center headings 90 degrees apart.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RotatingScannerConfig {
-    /// Position of the scanner's centre in the robot frame, `[x, y, z]` metres.
+    /// Position of the scanner's center in the robot frame, `[x, y, z]` metres.
     pub mount_m: [f64; 3],
     /// Sweeps per stop, evenly spread over the full turn.
     pub sweeps: usize,
-    /// Start of each sweep's pan, degrees from the sweep's centre heading.
+    /// Start of each sweep's pan, degrees from the sweep's center heading.
     pub pan_start_deg: f64,
     /// End of each sweep's pan.
     pub pan_end_deg: f64,

@@ -3,10 +3,10 @@
 use hybridmap_geometry::{Point2, Point3, Vector2, Vector3};
 use hybridmap_world::Person;
 
-/// A vertical cylinder: centre in plan, radius, bottom and top.
+/// A vertical cylinder: center in plan, radius, bottom and top.
 #[derive(Debug, Clone, Copy)]
 struct Cylinder {
-    centre: Point2,
+    center: Point2,
     radius_m: f64,
     z0: f64,
     z1: f64,
@@ -23,25 +23,25 @@ fn body(person: &Person, t_s: f64, floor_z_m: f64) -> [Cylinder; 4] {
     let z = floor_z_m;
     [
         Cylinder {
-            centre: p + side + swing,
+            center: p + side + swing,
             radius_m: 0.07,
             z0: z,
             z1: z + 0.85,
         },
         Cylinder {
-            centre: p - side - swing,
+            center: p - side - swing,
             radius_m: 0.07,
             z0: z,
             z1: z + 0.85,
         },
         Cylinder {
-            centre: p,
+            center: p,
             radius_m: 0.2,
             z0: z + 0.85,
             z1: z + 1.5,
         },
         Cylinder {
-            centre: p,
+            center: p,
             radius_m: 0.11,
             z0: z + 1.5,
             z1: z + 1.75,
@@ -72,7 +72,7 @@ pub fn cast(
 
 /// The side wall of a vertical cylinder (caps are never seen from a scanner's height).
 fn cast_cylinder(c: &Cylinder, o: &Point3, d: &Vector3, max_m: f64) -> Option<f64> {
-    let (ox, oy) = (o.x - c.centre.x, o.y - c.centre.y);
+    let (ox, oy) = (o.x - c.center.x, o.y - c.center.y);
     let a = d.x * d.x + d.y * d.y;
     if a < 1e-12 {
         return None;

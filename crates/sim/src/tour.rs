@@ -210,7 +210,7 @@ impl Grid {
             .then(|| r as usize * self.w + c as usize)
     }
 
-    fn centre(&self, i: usize) -> Point2 {
+    fn center(&self, i: usize) -> Point2 {
         Point2::new(
             self.x0 + (i % self.w) as f64 * self.res + self.res / 2.0,
             self.y0 + (i / self.w) as f64 * self.res + self.res / 2.0,
@@ -230,7 +230,7 @@ impl Grid {
                     continue;
                 }
                 let i = r as usize * self.w + c as usize;
-                let d = (self.centre(i) - p).norm();
+                let d = (self.center(i) - p).norm();
                 if self.clearance_m[i] >= min_clearance
                     && d <= search_m
                     && best.is_none_or(|(bd, _)| d < bd)
@@ -305,7 +305,7 @@ fn dijkstra(grid: &Grid, start: usize, cfg: &MotionConfig) -> (Vec<f64>, Vec<usi
 
 /// Shortens a grid path by straight lines that keep at least the clearance the path had.
 fn smooth(grid: &Grid, cells: &[usize], cfg: &MotionConfig) -> Vec<Point2> {
-    let pts: Vec<Point2> = cells.iter().map(|&i| grid.centre(i)).collect();
+    let pts: Vec<Point2> = cells.iter().map(|&i| grid.center(i)).collect();
     let want = cfg.robot_radius_m + cfg.preferred_clearance_m;
     let mut out = vec![pts[0]];
     let mut i = 0;
@@ -334,7 +334,7 @@ fn smooth(grid: &Grid, cells: &[usize], cfg: &MotionConfig) -> Vec<Point2> {
 }
 
 /// Plans the tour: the world's explicit waypoints in order, or else the scan stops of every
-/// room (those the world gives, else the most open place near the room's centre), visited
+/// room (those the world gives, else the most open place near the room's center), visited
 /// nearest first from the start; then back to the start.
 pub fn plan_tour(
     world: &World,
@@ -603,7 +603,7 @@ fn most_open(grid: &Grid) -> Option<Point2> {
             best = Some(i);
         }
     }
-    best.map(|i| grid.centre(i))
+    best.map(|i| grid.center(i))
 }
 
 /// Waypoints covering the free space reachable from `start`: one near every point of a
@@ -618,10 +618,10 @@ fn coverage_stops(grid: &Grid, start: &Point2, spacing_m: f64, cfg: &MotionConfi
     let mut out = Vec::new();
     for r in (step / 2..grid.h).step_by(step) {
         for c in (step / 2..grid.w).step_by(step) {
-            let p = grid.centre(r * grid.w + c);
+            let p = grid.center(r * grid.w + c);
             if let Some(i) = grid.nearest_traversable(&p, want, spacing_m / 3.0) {
                 if cost[i].is_finite() {
-                    out.push(grid.centre(i));
+                    out.push(grid.center(i));
                 }
             }
         }
@@ -629,11 +629,11 @@ fn coverage_stops(grid: &Grid, start: &Point2, spacing_m: f64, cfg: &MotionConfi
     out
 }
 
-/// The most open place of a room near its centre.
+/// The most open place of a room near its center.
 fn auto_stop(grid: &Grid, room: &hybridmap_world::Room, radius: f64) -> Result<Point2, TourError> {
     let centroid = room.polygon.centroid();
     let cells: Vec<usize> = (0..grid.w * grid.h)
-        .filter(|&i| room.polygon.contains(&grid.centre(i)))
+        .filter(|&i| room.polygon.contains(&grid.center(i)))
         .collect();
     let max_clear = cells
         .iter()
@@ -652,11 +652,11 @@ fn auto_stop(grid: &Grid, room: &hybridmap_world::Room, radius: f64) -> Result<P
         .iter()
         .filter(|&&i| grid.clearance_m[i] >= good)
         .min_by(|&&a, &&b| {
-            (grid.centre(a) - centroid)
+            (grid.center(a) - centroid)
                 .norm()
-                .total_cmp(&(grid.centre(b) - centroid).norm())
+                .total_cmp(&(grid.center(b) - centroid).norm())
         })
         .copied()
         .unwrap_or(cells[0]);
-    Ok(grid.centre(best))
+    Ok(grid.center(best))
 }

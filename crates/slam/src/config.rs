@@ -98,7 +98,7 @@ pub struct GraphConfig {
     pub loop_search_radius_m: f64,
     /// ... once the robot has travelled at least this far since, metres.
     pub loop_min_travel_m: f64,
-    /// A loop submap holds the updates within this travel of its centre update, metres.
+    /// A loop submap holds the updates within this travel of its center update, metres.
     pub submap_travel_m: f64,
     /// A match is kept when at least this fraction of its beams fit the map.
     pub min_matched_fraction: f64,

@@ -75,18 +75,18 @@ fn odometry_information(delta: &Pose2, cfg: &SlamConfig) -> Matrix3<f64> {
     ))
 }
 
-/// A grid of the given updates' beam ends, in the frame of `centre`. Only the ends are
+/// A grid of the given updates' beam ends, in the frame of `center`. Only the ends are
 /// recorded: the matcher looks at occupied cells alone, and tracing the free space of every
 /// beam would cost most of the refinement's time.
 fn submap(
     members: &[usize],
-    centre: &Pose2,
+    center: &Pose2,
     path: &[Pose2],
     obs: &[Observation],
     res: f64,
 ) -> Grid {
     let mut grid = Grid::new(res);
-    let inverse = centre.inverse();
+    let inverse = center.inverse();
     let ends: Vec<(f64, f64)> = members
         .iter()
         .flat_map(|&m| {
@@ -321,7 +321,7 @@ fn loop_closures(
     for k in 1..n {
         travel[k] = travel[k - 1] + distance(k - 1, k);
     }
-    let mut by_centre: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    let mut by_center: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
     for j in 0..n {
         let mut run_best: Option<(usize, f64)> = None;
         for i in 0..j {
@@ -331,16 +331,16 @@ fn loop_closures(
                     run_best = Some((i, d));
                 }
             } else if let Some((bi, _)) = run_best.take() {
-                by_centre.entry(bi).or_default().push(j);
+                by_center.entry(bi).or_default().push(j);
             }
         }
         if let Some((bi, _)) = run_best {
-            by_centre.entry(bi).or_default().push(j);
+            by_center.entry(bi).or_default().push(j);
         }
     }
-    let candidates = by_centre.values().map(Vec::len).sum();
-    let centres: Vec<(usize, Vec<usize>)> = by_centre.into_iter().collect();
-    let loops: Vec<Vec<Constraint>> = centres
+    let candidates = by_center.values().map(Vec::len).sum();
+    let centers: Vec<(usize, Vec<usize>)> = by_center.into_iter().collect();
+    let loops: Vec<Vec<Constraint>> = centers
         .par_iter()
         .map(|(i, js)| {
             let members: Vec<usize> = (0..n)

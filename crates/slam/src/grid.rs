@@ -20,7 +20,7 @@ pub struct Cell {
     pub hits: u8,
     /// Beams that passed through or ended here.
     pub visits: u8,
-    /// Mean hit offset from the cell centre along x, in `resolution / 254` units.
+    /// Mean hit offset from the cell center along x, in `resolution / 254` units.
     pub mean_x: i8,
     /// Mean hit offset along y.
     pub mean_y: i8,
@@ -73,9 +73,9 @@ impl Grid {
         )
     }
 
-    /// The centre of a cell.
+    /// The center of a cell.
     #[inline]
-    pub fn centre(&self, c: (i32, i32)) -> (f64, f64) {
+    pub fn center(&self, c: (i32, i32)) -> (f64, f64) {
         (
             (c.0 as f64 + 0.5) * self.resolution_m,
             (c.1 as f64 + 0.5) * self.resolution_m,
@@ -125,7 +125,7 @@ impl Grid {
     /// The mean hit position of a cell, metres.
     #[inline]
     pub fn mean_hit(&self, c: (i32, i32), cell: &Cell) -> (f64, f64) {
-        let (x, y) = self.centre(c);
+        let (x, y) = self.center(c);
         let k = self.resolution_m / 254.0;
         (x + cell.mean_x as f64 * k, y + cell.mean_y as f64 * k)
     }
@@ -246,7 +246,7 @@ impl Grid {
             }
         }
 
-        let centre = self.centre(c1);
+        let center = self.center(c1);
         let scale = 254.0 / self.resolution_m;
         if let Some(cell) = self.cell_mut(c1) {
             visit(cell);
@@ -254,8 +254,8 @@ impl Grid {
                 let n = cell.hits.saturating_add(1).max(1);
                 cell.hits = n;
                 let w = 1.0 / n as f64;
-                let ox = ((to.0 - centre.0) * scale).clamp(-127.0, 127.0);
-                let oy = ((to.1 - centre.1) * scale).clamp(-127.0, 127.0);
+                let ox = ((to.0 - center.0) * scale).clamp(-127.0, 127.0);
+                let oy = ((to.1 - center.1) * scale).clamp(-127.0, 127.0);
                 cell.mean_x = (cell.mean_x as f64 * (1.0 - w) + ox * w).round() as i8;
                 cell.mean_y = (cell.mean_y as f64 * (1.0 - w) + oy * w).round() as i8;
             }

@@ -48,7 +48,7 @@ impl FreeSpace {
         self.free.iter().filter(|&&f| f).count()
     }
 
-    /// The world coordinates of the centre of cell `index`.
+    /// The world coordinates of the center of cell `index`.
     pub fn cell_center(&self, index: usize) -> Point2 {
         let (col, row) = (index % self.width, index / self.width);
         self.grid_point_to_world(col as f64 + 0.5, row as f64 + 0.5)
@@ -342,7 +342,7 @@ mod tests {
     }
 
     #[test]
-    fn cell_centres_follow_the_origin() {
+    fn cell_centers_follow_the_origin() {
         let mut s = space(4, 4, &[]);
         s.origin = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
         let p = s.cell_center(1); // col 1, row 0: local (0.15, 0.05)

@@ -104,9 +104,9 @@ pub struct RoomRegion {
 pub struct DoorPassage {
     /// The two rooms, lower id first.
     pub rooms: [u32; 2],
-    /// The saddle cell (the passage's centre).
+    /// The saddle cell (the passage's center).
     pub cell: usize,
-    /// Across the passage, between the centres of the two nearest blocked cells, in world
+    /// Across the passage, between the centers of the two nearest blocked cells, in world
     /// coordinates.
     pub segment: Segment2,
     /// Free width of the passage, metres.

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 /// An oriented rectangle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RoomRectangle {
-    /// Centre, metres.
+    /// Center, metres.
     pub center: Point2,
     /// Direction of the `width` side, radians in `(-pi/2, pi/2]`.
     pub yaw: f64,

@@ -31,7 +31,7 @@ pub struct Room {
 pub struct Door {
     /// Id, starting at 1, in the order of the world file.
     pub id: u32,
-    /// The clear gap along the wall's centre line.
+    /// The clear gap along the wall's center line.
     pub segment: Segment2,
     /// Clear width, metres.
     pub width_m: f64,
@@ -285,16 +285,16 @@ fn walls(desc: &WorldDescription, check: &Check) -> Result<Vec<WallBox>, WorldEr
     let mut walls = Vec::new();
     for (i, w) in desc.walls.iter().enumerate() {
         let thickness_m = w.thickness_m.unwrap_or(desc.wall_thickness_m);
-        let centre = Segment2::new(p2(w.from), p2(w.to));
-        if centre.length() < 1e-6 || thickness_m <= 0.0 {
+        let center = Segment2::new(p2(w.from), p2(w.to));
+        if center.length() < 1e-6 || thickness_m <= 0.0 {
             return Err(check.invalid(
                 format!("walls[{i}]"),
                 "a wall needs a non-zero length and thickness".into(),
             ));
         }
-        let d = centre.direction() * (thickness_m / 2.0);
+        let d = center.direction() * (thickness_m / 2.0);
         walls.push(WallBox {
-            centre: Segment2::new(centre.a - d, centre.b + d),
+            center: Segment2::new(center.a - d, center.b + d),
             thickness_m,
         });
     }
@@ -329,14 +329,14 @@ fn doors(
         }
         let wall_index = walls
             .iter()
-            .position(|w| w.centre.distance_to_point(&c) < 1e-3 + w.thickness_m / 4.0)
+            .position(|w| w.center.distance_to_point(&c) < 1e-3 + w.thickness_m / 4.0)
             .ok_or_else(|| {
-                check.invalid(what(), "the centre lies on no wall's centre line".into())
+                check.invalid(what(), "the center lies on no wall's center line".into())
             })?;
         let wall = walls[wall_index];
-        let s = wall.centre.closest_parameter(&c) * wall.centre.length();
+        let s = wall.center.closest_parameter(&c) * wall.center.length();
         let (s0, s1) = (s - d.width_m / 2.0, s + d.width_m / 2.0);
-        if s0 < wall.thickness_m || s1 > wall.centre.length() - wall.thickness_m {
+        if s0 < wall.thickness_m || s1 > wall.center.length() - wall.thickness_m {
             return Err(check.invalid(what(), "the gap does not fit inside its wall".into()));
         }
         let height_m = if is_opening {
@@ -345,7 +345,7 @@ fn doors(
             Some(floor_z_m + d.height_m)
         };
         gaps[wall_index].push(Gap { s0, s1, height_m });
-        let dir = wall.centre.direction();
+        let dir = wall.center.direction();
         let normal =
             hybridmap_geometry::Vector2::new(-dir.y, dir.x) * (wall.thickness_m / 2.0 + 0.3);
         let sides = [
@@ -363,7 +363,7 @@ fn doors(
         }
         doors.push(Door {
             id: i as u32 + 1,
-            segment: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
+            segment: Segment2::new(wall.center.a + dir * s0, wall.center.a + dir * s1),
             width_m: d.width_m,
             height_m: height_m.unwrap_or(ceiling_z_m) - floor_z_m,
             is_opening,
@@ -525,11 +525,11 @@ impl Builder {
             let mut sorted = gaps[i].clone();
             sorted.sort_by(|a, b| a.s0.total_cmp(&b.s0));
             let mut s = 0.0;
-            let dir = wall.centre.direction();
+            let dir = wall.center.direction();
             let solid = |s0: f64, s1: f64, z_min_m: f64, builder: &mut Builder| {
                 if s1 > s0 {
                     let piece = WallBox {
-                        centre: Segment2::new(wall.centre.a + dir * s0, wall.centre.a + dir * s1),
+                        center: Segment2::new(wall.center.a + dir * s0, wall.center.a + dir * s1),
                         thickness_m: wall.thickness_m,
                     };
                     builder.obstacles.push(Obstacle {
@@ -546,7 +546,7 @@ impl Builder {
                 }
                 s = g.s1;
             }
-            solid(s, wall.centre.length(), floor_z_m, self);
+            solid(s, wall.center.length(), floor_z_m, self);
         }
     }
 

@@ -82,7 +82,7 @@ pub struct RoomDescription {
     /// What the room is, free text: `office`, `hallway`, `lab`, `kitchen`...
     #[serde(default = "default_room_kind")]
     pub kind: String,
-    /// The outline in plan, `[x, y]` vertices on the walls' centre lines.
+    /// The outline in plan, `[x, y]` vertices on the walls' center lines.
     pub polygon: Vec<[f64; 2]>,
     /// Floor height; the world's default when absent.
     #[serde(default)]
@@ -96,24 +96,24 @@ pub struct RoomDescription {
     pub scan_stops: Vec<[f64; 2]>,
 }
 
-/// A straight wall between two points of its centre line.
+/// A straight wall between two points of its center line.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallDescription {
-    /// Start of the centre line, `[x, y]`.
+    /// Start of the center line, `[x, y]`.
     pub from: [f64; 2],
-    /// End of the centre line, `[x, y]`.
+    /// End of the center line, `[x, y]`.
     pub to: [f64; 2],
     /// Thickness, metres; the world's default when absent.
     #[serde(default)]
     pub thickness_m: Option<f64>,
 }
 
-/// A door or opening: a gap in a wall, centred at `center` on the wall's centre line.
+/// A door or opening: a gap in a wall, centered at `center` on the wall's center line.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DoorDescription {
-    /// Centre of the gap, `[x, y]`, on a wall's centre line.
+    /// Center of the gap, `[x, y]`, on a wall's center line.
     pub center: [f64; 2],
     /// Clear width, metres.
     #[serde(default = "default_door_width")]
@@ -158,7 +158,7 @@ pub enum FurnitureKind {
 pub struct FurnitureDescription {
     /// What it is.
     pub kind: FurnitureKind,
-    /// Centre of its footprint, `[x, y]`.
+    /// Center of its footprint, `[x, y]`.
     pub at: [f64; 2],
     /// Rotation about z, degrees: the furniture's x axis is its length, its -y side its front.
     #[serde(default)]

@@ -1,6 +1,6 @@
 //! Furniture kinds as compositions of boxes, in the furniture's own frame.
 //!
-//! The frame has its origin at the centre of the footprint on the floor, x along the length,
+//! The frame has its origin at the center of the footprint on the floor, x along the length,
 //! y along the depth (the back at +y, the front at -y), z up.
 
 use crate::description::{FurnitureDescription, FurnitureKind};

@@ -1,6 +1,6 @@
 //! Walls with doors and openings, cut into the faces each room sees.
 //!
-//! A wall is a box around its centre line, extended by half its thickness at both ends so
+//! A wall is a box around its center line, extended by half its thickness at both ends so
 //! that walls meeting at a corner close it. Each of its two long faces is cut at every place
 //! where what lies in front of it changes: a door edge, a room boundary, another wall. Pieces
 //! in front of the same room, not separated by a full-height opening, make one surface.
@@ -8,11 +8,11 @@
 use crate::surface::SurfaceLabel;
 use hybridmap_geometry::{Point2, Point3, Polygon2, Segment2, Vector2, Vector3};
 
-/// A wall ready to be cut: centre line (already extended at the ends) and thickness.
+/// A wall ready to be cut: center line (already extended at the ends) and thickness.
 #[derive(Debug, Clone, Copy)]
 pub struct WallBox {
-    /// Centre line, extended by half the thickness at both ends.
-    pub centre: Segment2,
+    /// Center line, extended by half the thickness at both ends.
+    pub center: Segment2,
     /// Thickness, metres.
     pub thickness_m: f64,
 }
@@ -20,22 +20,22 @@ pub struct WallBox {
 impl WallBox {
     /// The wall's footprint as a rectangle in plan.
     pub fn footprint(&self) -> Polygon2 {
-        let n = left_normal(&self.centre) * (self.thickness_m / 2.0);
+        let n = left_normal(&self.center) * (self.thickness_m / 2.0);
         Polygon2::new(vec![
-            self.centre.a - n,
-            self.centre.b - n,
-            self.centre.b + n,
-            self.centre.a + n,
+            self.center.a - n,
+            self.center.b - n,
+            self.center.b + n,
+            self.center.a + n,
         ])
     }
 }
 
-/// A gap in a wall, as an interval of the wall's extended centre line.
+/// A gap in a wall, as an interval of the wall's extended center line.
 #[derive(Debug, Clone, Copy)]
 pub struct Gap {
-    /// Start along the centre line, metres.
+    /// Start along the center line, metres.
     pub s0: f64,
-    /// End along the centre line, metres.
+    /// End along the center line, metres.
     pub s1: f64,
     /// Top of the gap; `None` for a full-height opening.
     pub height_m: Option<f64>,
@@ -112,15 +112,15 @@ impl WallContext<'_> {
         faces
     }
 
-    /// The long faces of wall `index` on one side (`1.0` left, `-1.0` right of its centre
+    /// The long faces of wall `index` on one side (`1.0` left, `-1.0` right of its center
     /// line), one per run of pieces in front of the same room.
     fn long_faces(&self, index: usize, gaps: &[Gap], side: f64, faces: &mut Vec<Face>) {
         let wall = self.walls[index];
-        let n_left = left_normal(&wall.centre);
+        let n_left = left_normal(&wall.center);
         let half = wall.thickness_m / 2.0;
         let z1 = self.z_range.1;
         let offset = n_left * (side * half);
-        let face_line = Segment2::new(wall.centre.a + offset, wall.centre.b + offset);
+        let face_line = Segment2::new(wall.center.a + offset, wall.center.b + offset);
         let cuts = self.cuts(index, gaps, &face_line);
         let pieces = self.pieces(index, gaps, side, &cuts);
         // Runs of pieces with the same room and no full-height opening make one face.
@@ -155,8 +155,8 @@ impl WallContext<'_> {
     /// ends, gap edges, crossings with room outlines and other walls.
     fn cuts(&self, index: usize, gaps: &[Gap], face_line: &Segment2) -> Vec<f64> {
         let wall = self.walls[index];
-        let length = wall.centre.length();
-        let dir = wall.centre.direction();
+        let length = wall.center.length();
+        let dir = wall.center.direction();
         let mut cuts = vec![0.0, length];
         for g in gaps {
             cuts.extend([g.s0, g.s1]);
@@ -184,8 +184,8 @@ impl WallContext<'_> {
     /// the face.
     fn pieces(&self, index: usize, gaps: &[Gap], side: f64, cuts: &[f64]) -> Vec<Piece> {
         let wall = self.walls[index];
-        let dir = wall.centre.direction();
-        let n_left = left_normal(&wall.centre);
+        let dir = wall.center.direction();
+        let n_left = left_normal(&wall.center);
         let half = wall.thickness_m / 2.0;
         let (z0, z1) = self.z_range;
         let probe = n_left * (side * (half + PROBE_M));
@@ -193,7 +193,7 @@ impl WallContext<'_> {
         for w in cuts.windows(2) {
             let (s0, s1) = (w[0], w[1]);
             let mid = (s0 + s1) / 2.0;
-            let room = self.room_at(&(wall.centre.a + dir * mid + probe), index);
+            let room = self.room_at(&(wall.center.a + dir * mid + probe), index);
             let bottom = match gaps.iter().find(|g| g.s0 <= mid && mid <= g.s1) {
                 None => Some(z0),
                 Some(g) => g.height_m.filter(|h| *h < z1),
@@ -206,11 +206,11 @@ impl WallContext<'_> {
     /// A face across wall `index` at `s` along it, from the floor up to `z_top`.
     fn across(&self, index: usize, s: f64, z_top: f64, outward: Vector3) -> Face {
         let wall = self.walls[index];
-        let dir = wall.centre.direction();
-        let n_left = left_normal(&wall.centre);
+        let dir = wall.center.direction();
+        let n_left = left_normal(&wall.center);
         let half = wall.thickness_m / 2.0;
         let z0 = self.z_range.0;
-        let c = wall.centre.a + dir * s;
+        let c = wall.center.a + dir * s;
         let (p, q) = (c - n_left * half, c + n_left * half);
         quad_face(
             [
@@ -228,8 +228,8 @@ impl WallContext<'_> {
     /// The jambs of every gap of wall `index` and the undersides of their lintels.
     fn gap_faces(&self, index: usize, gaps: &[Gap], faces: &mut Vec<Face>) {
         let wall = self.walls[index];
-        let dir = wall.centre.direction();
-        let n_left = left_normal(&wall.centre);
+        let dir = wall.center.direction();
+        let n_left = left_normal(&wall.center);
         let half = wall.thickness_m / 2.0;
         let z1 = self.z_range.1;
         let dir3 = Vector3::new(dir.x, dir.y, 0.0);
@@ -238,7 +238,7 @@ impl WallContext<'_> {
             faces.push(self.across(index, g.s0, top, dir3));
             faces.push(self.across(index, g.s1, top, -dir3));
             if top < z1 {
-                let (a, b) = (wall.centre.a + dir * g.s0, wall.centre.a + dir * g.s1);
+                let (a, b) = (wall.center.a + dir * g.s0, wall.center.a + dir * g.s1);
                 let (na, nb) = (n_left * half, n_left * -half);
                 faces.push(quad_face(
                     [
@@ -258,11 +258,11 @@ impl WallContext<'_> {
     /// The ends of wall `index` that no other wall covers and no gap starts at.
     fn end_faces(&self, index: usize, gaps: &[Gap], faces: &mut Vec<Face>) {
         let wall = self.walls[index];
-        let length = wall.centre.length();
-        let dir = wall.centre.direction();
+        let length = wall.center.length();
+        let dir = wall.center.direction();
         let z1 = self.z_range.1;
         for (s, outward) in [(0.0, -dir), (length, dir)] {
-            let probe = wall.centre.a + dir * s + outward * PROBE_M;
+            let probe = wall.center.a + dir * s + outward * PROBE_M;
             if !self.inside_other_wall(&probe, index)
                 && !gaps
                     .iter()
@@ -367,7 +367,7 @@ mod tests {
     #[test]
     fn a_door_cuts_a_u_shaped_face_with_jambs_and_lintel() {
         let walls = [WallBox {
-            centre: Segment2::new(Point2::new(-0.05, 0.0), Point2::new(4.05, 0.0)),
+            center: Segment2::new(Point2::new(-0.05, 0.0), Point2::new(4.05, 0.0)),
             thickness_m: 0.1,
         }];
         let rooms = [
@@ -422,7 +422,7 @@ mod tests {
     #[test]
     fn a_full_height_opening_splits_the_faces() {
         let walls = [WallBox {
-            centre: Segment2::new(Point2::new(0.0, 0.0), Point2::new(6.0, 0.0)),
+            center: Segment2::new(Point2::new(0.0, 0.0), Point2::new(6.0, 0.0)),
             thickness_m: 0.1,
         }];
         let rooms = [(1, Polygon2::rectangle(0.0, 0.0, 6.0, 3.0))];

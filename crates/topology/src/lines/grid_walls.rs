@@ -324,8 +324,8 @@ mod tests {
         );
         assert_eq!(found.len(), 1, "{found:#?}");
         assert!((found[0].width_m - 0.9).abs() < 0.01, "{:?}", found[0]);
-        let centre = origin.transform_point(p(3.45, 6.05));
-        assert!((found[0].segment.midpoint() - centre).norm() < 0.02);
+        let center = origin.transform_point(p(3.45, 6.05));
+        assert!((found[0].segment.midpoint() - center).norm() < 0.02);
     }
 
     #[test]
@@ -378,7 +378,7 @@ mod tests {
         // The 0.1 m hole is bridged, the 0.15 m one is not.
         assert!(endpoint_error(&segments, &seg(0.5, 1.05, 6.0, 1.05)) < 0.01);
         assert!(endpoint_error(&segments, &seg(6.15, 1.05, 9.5, 1.05)) < 0.01);
-        // Cell centres (20, 50) to (180, 142), extended by about half a cell.
+        // Cell centers (20, 50) to (180, 142), extended by about half a cell.
         let diagonal = seg(1.025, 2.525, 9.025, 7.125);
         assert!(endpoint_error(&segments, &diagonal) < 0.05, "{segments:#?}");
         let d = segments

@@ -88,11 +88,11 @@ pub(super) fn find_doors(
             continue;
         }
         let rooms = [ia.min(ib), ia.max(ib)];
-        let centre = space.cell_center(s.cell);
+        let center = space.cell_center(s.cell);
         let separate = config.door_max_width_m.max(width_m);
         let duplicate = doors
             .iter()
-            .any(|d| d.rooms == rooms && (space.cell_center(d.cell) - centre).norm() < separate);
+            .any(|d| d.rooms == rooms && (space.cell_center(d.cell) - center).norm() < separate);
         if !duplicate {
             doors.push(DoorPassage {
                 rooms,

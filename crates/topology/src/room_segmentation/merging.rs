@@ -20,7 +20,7 @@ pub(super) fn merge_at_saddles(
     config: &SegmentationConfig,
 ) -> DisjointSets {
     let clearance_m = |lvl: u32| f64::from(lvl).sqrt() * res;
-    // The free width of a passage whose centre has clearance `c` cells: 2c - 1 cells.
+    // The free width of a passage whose center has clearance `c` cells: 2c - 1 cells.
     let passage_width_m = |lvl: u32| (2.0 * f64::from(lvl).sqrt() - 1.0).max(0.0) * res;
     let mut sets = DisjointSets::new(peaks.iter().map(|&p| clearance_m(p)).collect());
     for s in saddles {

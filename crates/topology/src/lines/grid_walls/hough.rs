@@ -21,7 +21,7 @@ pub(super) const INTERIOR: u8 = 4;
 /// the walk ends), so that each cell is collected once.
 const COLLECTED: u8 = 0x80;
 
-/// A line found in the grid, in cell coordinates (cell `(i, j)` centred at `(i, j)`).
+/// A line found in the grid, in cell coordinates (cell `(i, j)` centered at `(i, j)`).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct CellSegment {
     pub(super) a: Point2,
