@@ -1,99 +1,90 @@
 //! `hybridmap map` end to end on a small simulated world: two rooms, a door, sideboards
-//! hiding a wall from the planar scanners, a table; and its failures on bad input.
+//! hiding a wall from the planar scanners, a table; and its failures on bad input (no
+//! run, a corrupt sweep index, an unknown setting).
 
+mod common;
+
+use common::{
+    Door, Furniture, Room, Row, SharedRun, copy_dir, hybridmap, json, rooms_in_a_row, s, stderr,
+};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const WORLD: &str = r#"
-name = "two_rooms"
-wall_thickness_m = 0.12
-ceiling_z_m = 2.6
-start = [1.5, 2.0, 0]
-[[rooms]]
-name = "a"
-polygon = [[0, 0], [5, 0], [5, 4], [0, 4]]
-scan_stops = [[2.5, 2.2]]
-[[rooms]]
-name = "b"
-polygon = [[5, 0], [10, 0], [10, 4], [5, 4]]
-scan_stops = [[7.5, 2.0]]
-[[walls]]
-from = [0, 0]
-to = [10, 0]
-[[walls]]
-from = [10, 0]
-to = [10, 4]
-[[walls]]
-from = [10, 4]
-to = [0, 4]
-[[walls]]
-from = [0, 4]
-to = [0, 0]
-[[walls]]
-from = [5, 0]
-to = [5, 4]
-[[doors]]
-center = [5.0, 2.0]
-width_m = 1.0
-[[furniture]]
-kind = "table"
-at = [2.5, 3.0]
-[[furniture]]
-kind = "sideboard"
-at = [5.9, 0.35]
-yaw_deg = 180
-[[furniture]]
-kind = "sideboard"
-at = [7.5, 0.35]
-yaw_deg = 180
-[[furniture]]
-kind = "sideboard"
-at = [9.1, 0.35]
-yaw_deg = 180
-"#;
+/// Two rooms of 5 m x 4 m, a 1 m door, a stop in each; a table in room a and three
+/// sideboards along room b's south wall.
+fn world() -> String {
+    let sideboard = |x| Furniture {
+        kind: "sideboard",
+        at: [x, 0.35],
+        yaw_deg: Some(180.0),
+    };
+    rooms_in_a_row(&Row {
+        name: "two_rooms",
+        wall_thickness_m: Some(0.12),
+        ceiling_z_m: Some(2.6),
+        start: Some([1.5, 2.0, 0.0]),
+        depth_m: 4.0,
+        rooms: &[
+            Room {
+                name: "a",
+                width_m: 5.0,
+                scan_stops: &[[2.5, 2.2]],
+            },
+            Room {
+                name: "b",
+                width_m: 5.0,
+                scan_stops: &[[7.5, 2.0]],
+            },
+        ],
+        doors: &[Door {
+            y_m: 2.0,
+            width_m: Some(1.0),
+        }],
+        furniture: &[
+            Furniture {
+                kind: "table",
+                at: [2.5, 3.0],
+                yaw_deg: None,
+            },
+            sideboard(5.9),
+            sideboard(7.5),
+            sideboard(9.1),
+        ],
+        tour: &[],
+    })
+}
+
+/// The run of [`world`], shared by the tests of this file.
+static RUN: SharedRun = SharedRun::new(world);
 
 /// Few particles: the test suite runs in debug builds.
 const CONFIG: &str = "[slam]\nparticles = 6\n";
 
-fn hybridmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn simulated_run(dir: &Path) -> PathBuf {
-    let world = dir.join("world.toml");
-    std::fs::write(&world, WORLD).expect("write world");
-    let run = dir.join("run");
-    let o = hybridmap(&["simulate", "--world", s(&world), "--out", s(&run)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    std::fs::write(dir.join("map.toml"), CONFIG).expect("write config");
-    run
-}
-
+/// `hybridmap map RUN --out OUT --config DIR/map.toml EXTRA...`, with `DIR` the folder of
+/// `out` (where each test writes its settings).
 fn map(run: &Path, out: &Path, extra: &[&str]) -> Output {
-    let config = run.parent().expect("parent").join("map.toml");
+    let config = out.parent().expect("parent").join("map.toml");
     let mut args = vec!["map", s(run), "--out", s(out), "--config", s(&config)];
     args.extend_from_slice(extra);
     hybridmap(&args)
 }
 
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("read")).expect("json")
+/// A copy of the shared run as `DIR/run`, for a test that changes it.
+fn copied_run(dir: &Path) -> PathBuf {
+    let run = dir.join("run");
+    copy_dir(&RUN.get().run, &run);
+    run
 }
 
 #[test]
 fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run = simulated_run(tmp.path());
+    std::fs::write(tmp.path().join("map.toml"), CONFIG).expect("config");
+    let shared = RUN.get();
+    let run = shared.run.clone();
     let out = tmp.path().join("map");
     let o = map(&run, &out, &[]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     for file in [
         "map_2d.pgm",
         "map_2d.yaml",
@@ -193,7 +184,7 @@ fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
     // An existing output folder is kept unless --force.
     let o = map(&run, &out, &[]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert!(stderr(&o).contains("--force"));
     assert!(out.join("report.html").is_file());
 }
 
@@ -223,7 +214,7 @@ fn screenshot_if_chromium(report: &Path, dir: &Path) {
         ])
         .output()
         .expect("chromium runs");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::metadata(&shot).is_ok_and(|m| m.len() > 10_000));
 }
 
@@ -237,15 +228,15 @@ fn bad_runs_fail_naming_what_is_wrong() {
     std::fs::create_dir(&empty).expect("mkdir");
     let o = map(&empty, &out, &[]);
     assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(err.contains("empty") && err.contains("log.clf"), "{err}");
     assert!(!err.contains("panicked"));
     // A run whose sweep index is corrupt.
-    let run = simulated_run(tmp.path());
+    let run = copied_run(tmp.path());
     std::fs::write(run.join("sweeps.json"), "{ \"stops\": [ oops").expect("corrupt");
     let o = map(&run, &out, &[]);
     assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(
         err.contains("sweeps.json") && err.contains("line 1"),
         "{err}"
@@ -256,7 +247,7 @@ fn bad_runs_fail_naming_what_is_wrong() {
     std::fs::write(tmp.path().join("map.toml"), "[slam]\nparticels = 3\n").expect("config");
     let o = map(&run, &out, &[]);
     assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(
         err.contains("map.toml") && err.contains("particels"),
         "{err}"

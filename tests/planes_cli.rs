@@ -1,86 +1,68 @@
 //! `hybridmap planes` end to end: on a simulated run directory, and on clouds that are
 //! truncated or garbled (a clear error naming the file, and no output left behind).
 
+mod common;
+
+use common::{Furniture, Room, Row, SharedRun, Waypoint, hybridmap, rooms_in_a_row, s, stderr};
 use hybridmap_formats::PointCloud;
 use hybridmap_formats::pcd::{PcdEncoding, read_pcd, write_pcd};
 use hybridmap_formats::ply::read_ply;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-const ROOM: &str = r#"
-name = "one_room"
-ceiling_z_m = 2.7
-[[rooms]]
-name = "office"
-polygon = [[0, 0], [5, 0], [5, 4], [0, 4]]
-[[walls]]
-from = [0, 0]
-to = [5, 0]
-[[walls]]
-from = [5, 0]
-to = [5, 4]
-[[walls]]
-from = [5, 4]
-to = [0, 4]
-[[walls]]
-from = [0, 4]
-to = [0, 0]
-[[furniture]]
-kind = "desk"
-at = [1.2, 0.46]
-yaw_deg = 180
-[[furniture]]
-kind = "sideboard"
-at = [3.6, 3.715]
-[[furniture]]
-kind = "cabinet"
-at = [4.715, 2.0]
-yaw_deg = -90
-[[tour]]
-at = [2.4, 2.1]
-scan = true
-"#;
-
-fn hybridmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+/// One furnished room of 5 m x 4 m (a desk, a sideboard, a cabinet) with one stop.
+fn room() -> String {
+    rooms_in_a_row(&Row {
+        name: "one_room",
+        ceiling_z_m: Some(2.7),
+        depth_m: 4.0,
+        rooms: &[Room {
+            name: "office",
+            width_m: 5.0,
+            scan_stops: &[],
+        }],
+        furniture: &[
+            Furniture {
+                kind: "desk",
+                at: [1.2, 0.46],
+                yaw_deg: Some(180.0),
+            },
+            Furniture {
+                kind: "sideboard",
+                at: [3.6, 3.715],
+                yaw_deg: None,
+            },
+            Furniture {
+                kind: "cabinet",
+                at: [4.715, 2.0],
+                yaw_deg: Some(-90.0),
+            },
+        ],
+        tour: &[Waypoint {
+            at: [2.4, 2.1],
+            scan: true,
+        }],
+        ..Row::default()
+    })
 }
 
-fn simulate(dir: &Path) -> PathBuf {
-    let world = dir.join("room.toml");
-    std::fs::write(&world, ROOM).expect("write world");
-    let run = dir.join("run");
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        world.to_str().expect("utf-8"),
-        "--out",
-        run.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    run
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("utf-8")
-}
+/// The run of [`room`], shared by the tests of this file.
+static RUN: SharedRun = SharedRun::new(room);
 
 #[test]
 fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run = simulate(tmp.path());
+    let shared = RUN.get();
+    let run = shared.run.clone();
     let out = tmp.path().join("planes");
     let o = hybridmap(&[
         "planes",
-        path(&run.join("truth/sweeps.json")),
+        s(&run.join("truth/sweeps.json")),
         "--out",
-        path(&out),
+        s(&out),
         "--evaluate",
     ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stdout.contains("precision") && stdout.contains("room errors"),
         "{stdout}"
@@ -96,9 +78,7 @@ fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     assert!(on_planes as f64 > 0.95 * input.len() as f64);
 
     // planes.json: planes with their fields, walls in 2D with virtual gaps, the room.
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("planes.json")).expect("json"))
-            .expect("planes.json parses");
+    let json = common::json(&out.join("planes.json"));
     let planes = json["planes"].as_array().expect("planes");
     let labels: Vec<&str> = planes.iter().filter_map(|p| p["label"].as_str()).collect();
     for wanted in ["floor", "ceiling", "wall", "table"] {
@@ -122,9 +102,7 @@ fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     );
 
     // evaluation.json and the coloured PLY.
-    let eval: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("evaluation.json")).expect("json"))
-            .expect("evaluation.json parses");
+    let eval = common::json(&out.join("evaluation.json"));
     assert!(eval["detection"]["precision"].as_f64().expect("precision") >= 0.8);
     assert!(eval["label_accuracy"].as_f64().expect("labels") >= 0.95);
     let ply = read_ply(&out.join("planes.ply")).expect("planes.ply");
@@ -138,13 +116,13 @@ fn planes_of_a_simulated_stop_with_their_outputs_and_scores() {
     let out2 = tmp.path().join("planes2");
     let o = hybridmap(&[
         "planes",
-        path(&run.join("sweeps.json")),
+        s(&run.join("sweeps.json")),
         "--stops",
         "0",
         "--out",
-        path(&out2),
+        s(&out2),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let again = read_pcd(&out2.join("segmented.pcd")).expect("segmented.pcd");
     assert_eq!(again.len(), segmented.len());
 }
@@ -177,14 +155,11 @@ fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
 
     for bad in [&truncated, &garbled] {
         let out = tmp.path().join("out");
-        let o = hybridmap(&["planes", path(&good), path(bad), "--out", path(&out)]);
-        let stderr = String::from_utf8_lossy(&o.stderr);
+        let o = hybridmap(&["planes", s(&good), s(bad), "--out", s(&out)]);
+        let err = stderr(&o);
         assert!(!o.status.success(), "{} was accepted", bad.display());
         let name = bad.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        assert!(
-            stderr.contains(name),
-            "the error does not name {name}: {stderr}"
-        );
+        assert!(err.contains(name), "the error does not name {name}: {err}");
         let left: Vec<_> = std::fs::read_dir(&out)
             .map(|d| d.flatten().map(|e| e.file_name()).collect())
             .unwrap_or_default();
@@ -192,8 +167,8 @@ fn a_truncated_or_garbled_cloud_is_an_error_naming_it_and_leaves_no_output() {
     }
     // And a good cloud alone works, into a directory created on the way.
     let out = tmp.path().join("deep/out");
-    let o = hybridmap(&["planes", path(&good), "--out", path(&out)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = hybridmap(&["planes", s(&good), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("planes.json").is_file() && out.join("segmented.pcd").is_file());
 }
 
@@ -204,20 +179,20 @@ fn the_sensor_is_given_as_x_y_z_and_anything_else_is_an_error() {
     let out = tmp.path().join("out");
     let o = hybridmap(&[
         "planes",
-        path(&cloud),
+        s(&cloud),
         "--sensor",
         "2.5,-1,1.2",
         "--out",
-        path(&out),
+        s(&out),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     for bad in ["1,2", "1,2,3,4", "1,x,3"] {
-        let o = hybridmap(&["planes", path(&cloud), "--sensor", bad, "--out", path(&out)]);
+        let o = hybridmap(&["planes", s(&cloud), "--sensor", bad, "--out", s(&out)]);
         assert!(!o.status.success(), "--sensor {bad} was accepted");
-        let stderr = String::from_utf8_lossy(&o.stderr);
+        let err = stderr(&o);
         assert!(
-            stderr.contains("--sensor"),
-            "the error does not name the option: {stderr}"
+            err.contains("--sensor"),
+            "the error does not name the option: {err}"
         );
     }
 }

@@ -2,10 +2,13 @@
 //! three rooms in a row, given as an image and as a map_server PGM + YAML; and on bad
 //! inputs (a clear error naming the file, no panic, and no output left behind).
 
+mod common;
+
+use common::{hybridmap, json, s, stderr};
 use hybridmap_formats::label_image::write_label_png;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// Metres per pixel of the plan.
 const RES: f64 = 0.05;
@@ -137,21 +140,6 @@ impl Plan {
     }
 }
 
-fn hybridmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn write_png(path: &Path, pixels: &[u8]) {
     image::GrayImage::from_raw(W as u32, H as u32, pixels.to_vec())
         .expect("image size")
@@ -200,11 +188,6 @@ fn read_rooms_png(path: &Path) -> Vec<u32> {
         .into_iter()
         .map(u32::from)
         .collect()
-}
-
-fn read_json(path: &Path) -> Value {
-    let text = std::fs::read_to_string(path).expect("topology.json");
-    serde_json::from_str(&text).expect("valid JSON")
 }
 
 fn f(v: &Value) -> f64 {
@@ -299,7 +282,7 @@ fn check_segmentation(plan: &Plan, out: &Path, origin: [f64; 2], res: f64) -> Va
         }
     }
 
-    let json = read_json(&out.join("topology.json"));
+    let json = json(&out.join("topology.json"));
     assert_eq!(f(&json["map"]["resolution"]), res);
     assert_eq!(f(&json["map"]["origin"][0]), origin[0]);
     assert_eq!(f(&json["map"]["origin"][1]), origin[1]);
@@ -407,8 +390,8 @@ fn a_map_server_yaml_places_rooms_and_doors_by_its_origin() {
         read_rooms_png(&png_out.join("rooms.png"))
     );
     let (shifted, plain) = (
-        doors_of(&read_json(&out.join("topology.json"))),
-        doors_of(&read_json(&png_out.join("topology.json"))),
+        doors_of(&json(&out.join("topology.json"))),
+        doors_of(&json(&png_out.join("topology.json"))),
     );
     assert_eq!(shifted.len(), plain.len());
     for (a, b) in shifted.iter().zip(&plain) {
@@ -427,8 +410,8 @@ fn the_resolution_option_scales_the_metric_outputs() {
     let coarse = segmented_png(tmp.path(), &plan, "coarse", &["--resolution", "0.1"]);
     check_segmentation(&plan, &coarse, [0.0, 0.0], 0.1);
     let (fine_doors, coarse_doors) = (
-        doors_of(&read_json(&fine.join("topology.json"))),
-        doors_of(&read_json(&coarse.join("topology.json"))),
+        doors_of(&json(&fine.join("topology.json"))),
+        doors_of(&json(&coarse.join("topology.json"))),
     );
     assert_eq!(fine_doors.len(), coarse_doors.len());
     for (a, b) in fine_doors.iter().zip(&coarse_doors) {
@@ -662,7 +645,7 @@ fn an_unknown_config_field_fails_naming_the_file_and_field() {
     // A known field is accepted: doors no wider than 0.5 m make the plan one room.
     std::fs::write(&config, "[segmentation]\ndoor_max_width_m = 0.5\n").expect("write");
     rooms(&map, &out, &["--config", s(&config)]);
-    let json = read_json(&out.join("topology.json"));
+    let json = json(&out.join("topology.json"));
     assert_eq!(json["rooms"].as_array().map(Vec::len), Some(1), "{json:#}");
     assert_eq!(json["doors"].as_array().map(Vec::len), Some(0), "{json:#}");
 

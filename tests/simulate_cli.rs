@@ -1,76 +1,69 @@
 //! `hybridmap simulate` end to end: the run directory it writes, read back with the
 //! project's own readers, and its errors.
 
+mod common;
+
+use common::{
+    Door, Furniture, Room, Row, Waypoint, hybridmap, rooms_in_a_row, s, simulate, stderr,
+};
 use hybridmap::run_dir::{SweepIndex, read_json};
 use hybridmap_formats::carmen::{LaserKind, ParseMode, read_log};
 use hybridmap_formats::pcd::read_pcd;
 use hybridmap_formats::tum::read_tum;
-use std::path::Path;
-use std::process::{Command, Output};
+use std::path::{Path, PathBuf};
 
-const SMALL_WORLD: &str = r#"
-name = "two_rooms"
-start = [1.5, 1.5, 0]
-[[rooms]]
-name = "a"
-polygon = [[0, 0], [4, 0], [4, 3], [0, 3]]
-[[rooms]]
-name = "b"
-polygon = [[4, 0], [8, 0], [8, 3], [4, 3]]
-[[walls]]
-from = [0, 0]
-to = [8, 0]
-[[walls]]
-from = [8, 0]
-to = [8, 3]
-[[walls]]
-from = [8, 3]
-to = [0, 3]
-[[walls]]
-from = [0, 3]
-to = [0, 0]
-[[walls]]
-from = [4, 0]
-to = [4, 3]
-[[doors]]
-center = [4.0, 1.5]
-[[furniture]]
-kind = "table"
-at = [6.0, 2.4]
-[[furniture]]
-kind = "sideboard"
-at = [2.0, 0.3]
-yaw_deg = 180
-[[tour]]
-at = [2.0, 1.5]
-scan = true
-[[tour]]
-at = [6.0, 1.2]
-scan = true
-"#;
-
-fn hybridmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+/// Two rooms of 4 m x 3 m with a door of the default width, a table and a sideboard, and
+/// a tour that scans in each room.
+fn small_world() -> String {
+    rooms_in_a_row(&Row {
+        name: "two_rooms",
+        start: Some([1.5, 1.5, 0.0]),
+        depth_m: 3.0,
+        rooms: &[
+            Room {
+                name: "a",
+                width_m: 4.0,
+                scan_stops: &[],
+            },
+            Room {
+                name: "b",
+                width_m: 4.0,
+                scan_stops: &[],
+            },
+        ],
+        doors: &[Door {
+            y_m: 1.5,
+            width_m: None,
+        }],
+        furniture: &[
+            Furniture {
+                kind: "table",
+                at: [6.0, 2.4],
+                yaw_deg: None,
+            },
+            Furniture {
+                kind: "sideboard",
+                at: [2.0, 0.3],
+                yaw_deg: Some(180.0),
+            },
+        ],
+        tour: &[
+            Waypoint {
+                at: [2.0, 1.5],
+                scan: true,
+            },
+            Waypoint {
+                at: [6.0, 1.2],
+                scan: true,
+            },
+        ],
+        ..Row::default()
+    })
 }
 
-fn simulate_small(dir: &Path, name: &str, seed: &str) -> std::path::PathBuf {
-    let world = dir.join("two_rooms.toml");
-    std::fs::write(&world, SMALL_WORLD).expect("write world");
-    let out = dir.join(name);
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        world.to_str().expect("utf-8"),
-        "--seed",
-        seed,
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
+/// [`small_world`] simulated with `seed` into `DIR/NAME` (its world in `DIR/NAME.toml`).
+fn simulate_small(dir: &Path, name: &str, seed: &str) -> PathBuf {
+    simulate(dir, &small_world(), name, &["--seed", seed])
 }
 
 #[test]
@@ -166,69 +159,44 @@ fn the_same_seed_writes_the_same_files_and_another_seed_others() {
 fn an_existing_run_is_kept_unless_forced() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let run = simulate_small(tmp.path(), "run", "1");
-    let world = tmp.path().join("two_rooms.toml");
-    let args = [
-        "simulate",
-        "--world",
-        world.to_str().expect("utf-8"),
-        "--out",
-        run.to_str().expect("utf-8"),
-    ];
+    let world = tmp.path().join("run.toml");
+    let args = ["simulate", "--world", s(&world), "--out", s(&run)];
     let o = hybridmap(&args);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("already exists"));
+    assert!(stderr(&o).contains("already exists"));
     let o = hybridmap(&[&args[..], &["--force"]].concat());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
 fn bad_worlds_fail_with_the_file_and_the_place_named() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let bad = tmp.path().join("bad.toml");
-    std::fs::write(
-        &bad,
-        SMALL_WORLD.replace(
-            "[[doors]]\ncenter = [4.0, 1.5]",
-            "[[doors]]\ncenter = [4.0, 1.5",
-        ),
-    )
-    .expect("write");
+    // The door's line cut short: a TOML syntax error.
+    let world = small_world();
+    let unclosed = world.replace(
+        "[[doors]]\ncenter = [4.0, 1.5]",
+        "[[doors]]\ncenter = [4.0, 1.5",
+    );
+    assert_ne!(unclosed, world, "the world has the door to break");
+    std::fs::write(&bad, unclosed).expect("write");
     let out = tmp.path().join("never");
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        bad.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let o = hybridmap(&["simulate", "--world", s(&bad), "--out", s(&out)]);
+    let err = stderr(&o);
     assert!(!o.status.success());
     assert!(err.contains("bad.toml") && err.contains("line"), "{err}");
     assert!(!out.exists());
 
-    std::fs::write(
-        &bad,
-        SMALL_WORLD.replace("center = [4.0, 1.5]", "center = [2.0, 1.5]"),
-    )
-    .expect("write");
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        bad.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    // The door moved off the wall.
+    let misplaced = world.replace("center = [4.0, 1.5]", "center = [2.0, 1.5]");
+    assert_ne!(misplaced, world, "the world has the door to move");
+    std::fs::write(&bad, misplaced).expect("write");
+    let o = hybridmap(&["simulate", "--world", s(&bad), "--out", s(&out)]);
+    let err = stderr(&o);
     assert!(!o.status.success() && err.contains("doors[0]"), "{err}");
 
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        "atlantis",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("office"));
+    let o = hybridmap(&["simulate", "--world", "atlantis", "--out", s(&out)]);
+    assert!(!o.status.success() && stderr(&o).contains("office"));
     assert!(!out.exists());
 }
 
@@ -270,14 +238,8 @@ fn a_floor_plan_image_is_extruded_and_toured() {
     let plan = tmp.path().join("plan.png");
     write_png(&plan, &map).expect("png");
     let out = tmp.path().join("run");
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        plan.to_str().expect("utf-8"),
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = hybridmap(&["simulate", "--world", s(&plan), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
     let truth = read_tum(&out.join("truth/trajectory.tum")).expect("truth");
     let xs: Vec<f64> = truth.iter().map(|p| p.pose.translation.vector.x).collect();
     // The tour reaches both halves of the plan.

@@ -1,69 +1,63 @@
 //! `hybridmap slam` and `hybridmap eval trajectory` end to end on a simulated run.
 
+mod common;
+
+use common::{
+    Door, Furniture, Room, Row, SharedRun, Waypoint, hybridmap, rooms_in_a_row, s, stderr,
+};
 use hybridmap_formats::map_server::read_map;
 use hybridmap_formats::tum::read_tum;
-use std::path::Path;
-use std::process::{Command, Output};
 
-const WORLD: &str = r#"
-name = "two_rooms"
-start = [1.5, 1.5, 0]
-[[rooms]]
-name = "a"
-polygon = [[0, 0], [5, 0], [5, 4], [0, 4]]
-[[rooms]]
-name = "b"
-polygon = [[5, 0], [10, 0], [10, 4], [5, 4]]
-[[walls]]
-from = [0, 0]
-to = [10, 0]
-[[walls]]
-from = [10, 0]
-to = [10, 4]
-[[walls]]
-from = [10, 4]
-to = [0, 4]
-[[walls]]
-from = [0, 4]
-to = [0, 0]
-[[walls]]
-from = [5, 0]
-to = [5, 4]
-[[doors]]
-center = [5.0, 2.0]
-[[furniture]]
-kind = "table"
-at = [7.5, 3.0]
-[[tour]]
-at = [8.5, 1.2]
-[[tour]]
-at = [2.0, 3.0]
-"#;
-
-fn hybridmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hybridmap"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+/// Two rooms of 5 m x 4 m with a door of the default width and a table; a tour through
+/// both without 3D scans.
+fn world() -> String {
+    rooms_in_a_row(&Row {
+        name: "two_rooms",
+        start: Some([1.5, 1.5, 0.0]),
+        depth_m: 4.0,
+        rooms: &[
+            Room {
+                name: "a",
+                width_m: 5.0,
+                scan_stops: &[],
+            },
+            Room {
+                name: "b",
+                width_m: 5.0,
+                scan_stops: &[],
+            },
+        ],
+        doors: &[Door {
+            y_m: 2.0,
+            width_m: None,
+        }],
+        furniture: &[Furniture {
+            kind: "table",
+            at: [7.5, 3.0],
+            yaw_deg: None,
+        }],
+        tour: &[
+            Waypoint {
+                at: [8.5, 1.2],
+                scan: false,
+            },
+            Waypoint {
+                at: [2.0, 3.0],
+                scan: false,
+            },
+        ],
+        ..Row::default()
+    })
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-fn simulated_run(dir: &Path) -> std::path::PathBuf {
-    let world = dir.join("world.toml");
-    std::fs::write(&world, WORLD).expect("write world");
-    let run = dir.join("run");
-    let o = hybridmap(&["simulate", "--world", s(&world), "--out", s(&run)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    run
-}
+/// The run of [`world`], shared by the tests of this file (none changes it).
+static RUN: SharedRun = SharedRun::new(world);
 
 #[test]
 fn slam_writes_a_map_and_one_pose_per_front_scan_and_eval_scores_it() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run = simulated_run(tmp.path());
+    let shared = RUN.get();
+    let run = &shared.run;
     let out = tmp.path().join("slam");
     let o = hybridmap(&[
         "slam",
@@ -75,7 +69,7 @@ fn slam_writes_a_map_and_one_pose_per_front_scan_and_eval_scores_it() {
         "--seed",
         "3",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
 
     let map = read_map(&out.join("map.yaml")).expect("map_server map");
     assert!((map.resolution_m - 0.035).abs() < 1e-12);
@@ -108,7 +102,7 @@ fn slam_writes_a_map_and_one_pose_per_front_scan_and_eval_scores_it() {
         s(&run.join("truth/trajectory.tum")),
         "--json",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     let ate = e["ate_rmse_m"].as_f64().expect("ate");
     assert!(ate < 0.03, "ATE {ate}");
@@ -118,7 +112,8 @@ fn slam_writes_a_map_and_one_pose_per_front_scan_and_eval_scores_it() {
 #[test]
 fn corrupt_lines_are_skipped_with_a_warning_each() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run = simulated_run(tmp.path());
+    let shared = RUN.get();
+    let run = &shared.run;
     let log = std::fs::read_to_string(run.join("log.clf")).expect("log");
     let mut lines: Vec<String> = log.lines().map(str::to_string).collect();
     let flaser: Vec<usize> = (0..lines.len())
@@ -137,7 +132,7 @@ fn corrupt_lines_are_skipped_with_a_warning_each() {
         "--particles",
         "4",
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     assert_eq!(err.matches("warning").count(), 3, "{err}");
     assert!(err.contains(&format!("line {}", flaser[10] + 1)), "{err}");
@@ -150,7 +145,7 @@ fn a_log_without_scans_fails_clearly() {
     std::fs::write(&log, "# nothing\nODOM 0 0 0 0 0 0 1.0 host 1.0\n").expect("write");
     let out = tmp.path().join("out");
     let o = hybridmap(&["slam", s(&log), "--out", s(&out)]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(!o.status.success());
     assert!(
         err.contains("empty.clf") && err.contains("no laser scans"),
@@ -158,14 +153,15 @@ fn a_log_without_scans_fails_clearly() {
     );
     assert!(!out.join("map.pgm").exists());
     let o = hybridmap(&["slam", s(&tmp.path().join("missing.clf")), "--out", s(&out)]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("missing.clf"));
+    assert!(!o.status.success() && stderr(&o).contains("missing.clf"));
 }
 
 #[test]
 fn a_truncated_compressed_log_fails_with_its_name_and_no_output() {
     use std::io::Write;
     let tmp = tempfile::tempdir().expect("tempdir");
-    let run = simulated_run(tmp.path());
+    let shared = RUN.get();
+    let run = &shared.run;
     let text = std::fs::read(run.join("log.clf")).expect("log");
     let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
     gz.write_all(&text).expect("compress");
@@ -174,7 +170,7 @@ fn a_truncated_compressed_log_fails_with_its_name_and_no_output() {
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).expect("write");
     let out = tmp.path().join("out");
     let o = hybridmap(&["slam", s(&cut), "--out", s(&out)]);
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = stderr(&o);
     assert!(!o.status.success(), "{err}");
     assert!(err.contains("cut.clf.gz"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
