@@ -1,6 +1,7 @@
 //! `hybridmap map` end to end on a small simulated world: two rooms, a door, sideboards
 //! hiding a wall from the planar scanners, a table; and its failures on bad input (no
-//! run, a corrupt sweep index, an unknown setting).
+//! run, a corrupt sweep index, no valid scanner mount in the run's `config.json`, an
+//! unknown setting).
 
 mod common;
 
@@ -252,4 +253,30 @@ fn bad_runs_fail_naming_what_is_wrong() {
         err.contains("map.toml") && err.contains("particels"),
         "{err}"
     );
+}
+
+#[test]
+fn the_run_must_give_its_scanner_mount_in_config_json() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    std::fs::write(tmp.path().join("map.toml"), CONFIG).expect("config");
+    let run = copied_run(tmp.path());
+    let config = run.join("config.json");
+    let out = tmp.path().join("out");
+    // No config.json, then one whose mount is not on the robot.
+    std::fs::remove_file(&config).expect("remove config.json");
+    let far = r#"{"rotating": {"mount_m": [0.0, 0.0, 1e308]}}"#;
+    for settings in [None, Some(far)] {
+        if let Some(text) = settings {
+            std::fs::write(&config, text).expect("write config.json");
+        }
+        let o = map(&run, &out, &[]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "config.json {settings:?}: {err}");
+        assert!(
+            err.contains("config.json") && err.contains("mount_m"),
+            "{settings:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "{settings:?}: nothing is written on failure");
+    }
 }

@@ -1,9 +1,12 @@
-//! `hybridmap planes` end to end: on a simulated run directory, and on clouds that are
-//! truncated or garbled (a clear error naming the file, and no output left behind).
+//! `hybridmap planes` end to end: on a simulated run directory (also with a robot's
+//! minimal `config.json`, or none), and on clouds that are truncated or garbled (a clear
+//! error naming the file, and no output left behind).
 
 mod common;
 
-use common::{Furniture, Room, Row, SharedRun, Waypoint, hybridmap, rooms_in_a_row, s, stderr};
+use common::{
+    Furniture, Room, Row, SharedRun, Waypoint, copy_dir, hybridmap, rooms_in_a_row, s, stderr,
+};
 use hybridmap_formats::PointCloud;
 use hybridmap_formats::pcd::{PcdEncoding, read_pcd, write_pcd};
 use hybridmap_formats::ply::read_ply;
@@ -195,4 +198,35 @@ fn the_sensor_is_given_as_x_y_z_and_anything_else_is_an_error() {
             "the error does not name the option: {err}"
         );
     }
+}
+
+#[test]
+fn a_robot_run_with_only_the_mount_in_config_json_is_read() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let run = tmp.path().join("run");
+    copy_dir(&RUN.get().run, &run);
+    let config = run.join("config.json");
+    let index = run.join("sweeps.json");
+    // Without config.json the stops cannot be placed on the robot.
+    std::fs::remove_file(&config).expect("remove config.json");
+    let out = tmp.path().join("none");
+    let o = hybridmap(&["planes", s(&index), "--stops", "0", "--out", s(&out)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("config.json") && err.contains("mount_m"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written on failure");
+
+    // A real robot's settings: the mount and none of the simulator's other fields.
+    std::fs::write(&config, r#"{"rotating": {"mount_m": [0.0, 0.0, 1.0]}}"#)
+        .expect("write config.json");
+    let out = tmp.path().join("planes");
+    let o = hybridmap(&["planes", s(&index), "--stops", "0", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let input = read_pcd(&run.join("sweeps/0000.pcd")).expect("the stop");
+    let segmented = read_pcd(&out.join("segmented.pcd")).expect("segmented.pcd");
+    assert_eq!(segmented.len(), input.len());
+    assert!(out.join("planes.json").is_file());
 }
