@@ -53,8 +53,8 @@ impl Rect {
         }
     }
 
-    /// Centre in map metres for an image input (origin at the lower-left corner, y up).
-    fn centre_m(&self) -> [f64; 2] {
+    /// Center in map metres for an image input (origin at the lower-left corner, y up).
+    fn center_m(&self) -> [f64; 2] {
         [
             (self.col0 + self.col1) as f64 / 2.0 * RES,
             (H as f64 - (self.row0 + self.row1) as f64 / 2.0) * RES,
@@ -202,10 +202,10 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-/// A door of topology.json: its rooms, the centre of its segment and its width.
+/// A door of topology.json: its rooms, the center of its segment and its width.
 struct JsonDoor {
     rooms: [u64; 2],
-    centre: [f64; 2],
+    center: [f64; 2],
     width_m: f64,
 }
 
@@ -222,7 +222,7 @@ fn doors_of(json: &Value) -> Vec<JsonDoor> {
             ];
             JsonDoor {
                 rooms,
-                centre: [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0],
+                center: [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0],
                 width_m: f(&d["width_m"]),
             }
         })
@@ -312,10 +312,10 @@ fn check_segmentation(plan: &Plan, out: &Path, origin: [f64; 2], res: f64) -> Va
             "room {k}: area {area} m², true {true_area} m²"
         );
         let c = point(&r["centroid"]);
-        let truth = to_map(room.centre_m());
+        let truth = to_map(room.center_m());
         assert!(
             dist(c, truth) < 0.3 * scale,
-            "room {k}: centroid {c:?}, true centre {truth:?}"
+            "room {k}: centroid {c:?}, true center {truth:?}"
         );
     }
 
@@ -326,15 +326,15 @@ fn check_segmentation(plan: &Plan, out: &Path, origin: [f64; 2], res: f64) -> Va
             u64::from(ids[k].min(ids[k + 1])),
             u64::from(ids[k].max(ids[k + 1])),
         ];
-        let truth = to_map(true_door.centre_m());
+        let truth = to_map(true_door.center_m());
         let d = doors
             .iter()
             .find(|d| d.rooms == pair)
             .unwrap_or_else(|| panic!("no door between rooms {pair:?}: {:#}", json["doors"]));
         assert!(
-            dist(d.centre, truth) < 0.3 * scale,
-            "door {k}: centre {:?}, true centre {truth:?}",
-            d.centre
+            dist(d.center, truth) < 0.3 * scale,
+            "door {k}: center {:?}, true center {truth:?}",
+            d.center
         );
         assert!(
             (0.6 * scale..=1.2 * scale).contains(&d.width_m),
@@ -397,8 +397,8 @@ fn a_map_server_yaml_places_rooms_and_doors_by_its_origin() {
     for (a, b) in shifted.iter().zip(&plain) {
         assert_eq!(a.rooms, b.rooms);
         assert!((a.width_m - b.width_m).abs() < 1e-9);
-        let moved = [b.centre[0] - 3.0, b.centre[1] + 1.5];
-        assert!(dist(a.centre, moved) < 2e-3, "{:?} vs {moved:?}", a.centre);
+        let moved = [b.center[0] - 3.0, b.center[1] + 1.5];
+        assert!(dist(a.center, moved) < 2e-3, "{:?} vs {moved:?}", a.center);
     }
 }
 
@@ -422,11 +422,11 @@ fn the_resolution_option_scales_the_metric_outputs() {
             a.width_m,
             b.width_m
         );
-        let doubled = [2.0 * a.centre[0], 2.0 * a.centre[1]];
+        let doubled = [2.0 * a.center[0], 2.0 * a.center[1]];
         assert!(
-            dist(b.centre, doubled) < 4e-3,
+            dist(b.center, doubled) < 4e-3,
             "{:?} vs {doubled:?}",
-            b.centre
+            b.center
         );
     }
 

@@ -78,7 +78,7 @@ pub struct Room<'a> {
 /// The door in the wall between two neighbouring rooms of [`rooms_in_a_row`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Door {
-    /// The y of its centre on the wall, metres.
+    /// The y of its center on the wall, metres.
     pub y_m: f64,
     /// Its width, metres; the world format's default when `None`.
     pub width_m: Option<f64>,
