@@ -80,6 +80,16 @@ pub enum RunDirError {
         /// Stops in the index.
         count: usize,
     },
+    /// A stop of the index cannot be right.
+    #[error("{path}: stop entry {entry}: {why}")]
+    BadStop {
+        /// The index.
+        path: PathBuf,
+        /// Position of the entry in `stops`, from 0.
+        entry: usize,
+        /// What is wrong with it.
+        why: String,
+    },
     /// A truth cloud has no per-point labels.
     #[error("{0}: no `label` channel of surface ids")]
     NoLabels(PathBuf),

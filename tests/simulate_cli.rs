@@ -88,7 +88,8 @@ fn the_run_directory_reads_back_with_standard_readers() {
         Some("0.280000")
     );
 
-    let truth = read_tum(&run.join("truth/trajectory.tum")).expect("truth trajectory");
+    let truth =
+        read_tum(&run.join("truth/trajectory.tum"), &Default::default()).expect("truth trajectory");
     assert_eq!(truth.len(), front + rear);
 
     let index: SweepIndex = read_json(&run.join("sweeps.json")).expect("sweeps.json");
@@ -240,7 +241,7 @@ fn a_floor_plan_image_is_extruded_and_toured() {
     let out = tmp.path().join("run");
     let o = hybridmap(&["simulate", "--world", s(&plan), "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let truth = read_tum(&out.join("truth/trajectory.tum")).expect("truth");
+    let truth = read_tum(&out.join("truth/trajectory.tum"), &Default::default()).expect("truth");
     let xs: Vec<f64> = truth.iter().map(|p| p.pose.translation.vector.x).collect();
     // The tour reaches both halves of the plan.
     assert!(

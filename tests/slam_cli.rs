@@ -76,7 +76,8 @@ fn slam_writes_a_map_and_one_pose_per_front_scan_and_eval_scores_it() {
     assert!(map.cells.contains(&100) && map.cells.contains(&0));
     assert!(out.join("map.png").exists() && out.join("map.pgm").exists());
 
-    let trajectory = read_tum(&out.join("trajectory.tum")).expect("trajectory");
+    let trajectory =
+        read_tum(&out.join("trajectory.tum"), &Default::default()).expect("trajectory");
     let log = std::fs::read_to_string(run.join("log.clf")).expect("log");
     let front_stamps: Vec<f64> = log
         .lines()

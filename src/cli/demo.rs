@@ -1,5 +1,6 @@
 //! `hybridmap demo`: the whole pipeline on the embedded office.
 
+use super::input::InputArgs;
 use super::map::map_run;
 use super::simulate::{print_summary, simulate_to};
 use anyhow::Result;
@@ -41,7 +42,13 @@ pub fn run(args: &Args) -> Result<()> {
     let mut map_cfg = MapConfig::default();
     map_cfg.slam.seed = args.seed;
     map_cfg.planes.seed = args.seed;
-    map_run(&run_dir, &args.out.join("map"), true, &map_cfg)?;
+    map_run(
+        &run_dir,
+        &args.out.join("map"),
+        true,
+        &InputArgs::default().read_options(),
+        &map_cfg,
+    )?;
     println!(
         "demo done in {:.1} s; open {} in a browser",
         started.elapsed().as_secs_f64(),

@@ -1,5 +1,6 @@
 //! `hybridmap eval`: results against ground truth.
 
+use super::input::MotionArgs;
 use anyhow::Result;
 use hybridmap_eval::segmentation::{
     DoorScores, RoomScores, door_scores, doors_of_labels, label_components, room_scores, true_doors,
@@ -31,6 +32,9 @@ enum What {
         /// Length of the stretches for relative errors, metres.
         #[arg(long, default_value_t = 1.0)]
         segment: f64,
+        /// A step between two poses of a trajectory beyond these limits is an error.
+        #[command(flatten)]
+        motion: MotionArgs,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -86,10 +90,12 @@ pub fn run(args: &Args) -> Result<()> {
             truth,
             max_dt,
             segment,
+            motion,
             json,
         } => {
+            let limits = motion.limits();
             let planar = |path: &PathBuf| -> Result<Vec<(f64, hybridmap_geometry::Pose2)>> {
-                let mut poses: Vec<_> = read_tum(path)?
+                let mut poses: Vec<_> = read_tum(path, &limits)?
                     .iter()
                     .map(|p| (p.timestamp_s, p.planar()))
                     .collect();

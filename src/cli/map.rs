@@ -1,10 +1,12 @@
 //! `hybridmap map`: the whole pipeline on a recorded run, with its report.
 
+use super::input::InputArgs;
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use hybridmap::map_out::write_outputs;
 use hybridmap::run_dir;
 use hybridmap_eval::{MapEvaluation, evaluate_map};
+use hybridmap_formats::carmen::ReadOptions;
 use hybridmap_pipeline::{HybridRun, MapConfig};
 use hybridmap_render::report_html;
 use std::path::{Path, PathBuf};
@@ -29,6 +31,9 @@ pub struct Args {
     /// Settings (TOML with the sections slam, planes, walls, hybrid, topology, refine).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// Bounds on what the run's log may hold.
+    #[command(flatten)]
+    pub input: InputArgs,
 }
 
 /// Runs the pipeline on `run` into `out` and prints its summary; returns what it made.
@@ -36,6 +41,7 @@ pub fn map_run(
     run: &Path,
     out: &Path,
     replace: bool,
+    read: &ReadOptions,
     cfg: &MapConfig,
 ) -> Result<(HybridRun, Option<MapEvaluation>)> {
     if out.exists() && !replace {
@@ -45,7 +51,7 @@ pub fn map_run(
         );
     }
     let t = Instant::now();
-    let loaded = run_dir::load(run)?;
+    let loaded = run_dir::load(run, read)?;
     let load_s = t.elapsed().as_secs_f64();
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
@@ -159,6 +165,12 @@ pub fn run(args: &Args) -> Result<()> {
         cfg.slam.seed = seed;
         cfg.planes.seed = seed;
     }
-    map_run(&args.run, &args.out, args.force, &cfg)?;
+    map_run(
+        &args.run,
+        &args.out,
+        args.force,
+        &args.input.read_options(),
+        &cfg,
+    )?;
     Ok(())
 }

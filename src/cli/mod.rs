@@ -2,6 +2,7 @@
 
 pub mod demo;
 pub mod eval;
+pub mod input;
 pub mod map;
 pub mod planes;
 pub mod progress;

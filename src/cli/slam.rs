@@ -1,13 +1,14 @@
 //! `hybridmap slam`: grid SLAM over a CARMEN log; writes the map and the trajectory.
 
+use super::input::InputArgs;
 use super::progress::Bars;
 use anyhow::{Context, Result};
-use hybridmap_formats::carmen::{ParseMode, read_log};
+use hybridmap_formats::carmen::{ReadOptions, read_log};
 use hybridmap_formats::map_server::{write_map, write_png};
 use hybridmap_formats::tum::{StampedPose, write_tum};
 use hybridmap_pipeline::laser_log::range_scans;
 use hybridmap_pipeline::occupancy::occupancy_map;
-use hybridmap_slam::{SlamConfig, SlamResult, run_slam};
+use hybridmap_slam::{SlamConfig, SlamError, SlamResult, run_slam};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -34,14 +35,22 @@ pub struct Args {
     /// their defaults; the flags above override it).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// Bounds on what the log may hold.
+    #[command(flatten)]
+    pub input: InputArgs,
 }
 
 /// Runs SLAM on a log file and writes its outputs into `out`; returns the result and the
 /// seconds the filter took.
-pub fn slam_log(log_path: &Path, cfg: &SlamConfig, out: &Path) -> Result<(SlamResult, f64)> {
-    let log = read_log(log_path, ParseMode::Lenient)?;
+pub fn slam_log(
+    log_path: &Path,
+    read: &ReadOptions,
+    cfg: &SlamConfig,
+    out: &Path,
+) -> Result<(SlamResult, f64)> {
+    let log = read_log(log_path, *read)?;
     for w in &log.warnings {
-        eprintln!("warning: skipped a malformed line: {w}");
+        eprintln!("warning: skipped {w}");
     }
     let input = range_scans(&log);
     for (line, why) in &input.skipped {
@@ -49,8 +58,17 @@ pub fn slam_log(log_path: &Path, cfg: &SlamConfig, out: &Path) -> Result<(SlamRe
     }
     let bars = Bars::new();
     let started = Instant::now();
-    let result = run_slam(&input.scans, cfg, &bars)
-        .with_context(|| format!("grid SLAM on {}", log_path.display()))?;
+    let result = run_slam(&input.scans, cfg, &bars).map_err(|e| {
+        // The scan the error names, by its line in the log.
+        let line = match &e {
+            SlamError::MapTooLarge { scan, .. } | SlamError::NonFinitePose { scan, .. } => {
+                input.lines.get(*scan).copied()
+            }
+            _ => None,
+        };
+        let at = line.map_or_else(String::new, |n| format!(" line {n}"));
+        anyhow::Error::new(e).context(format!("grid SLAM on {}{at}", log_path.display()))
+    })?;
     let seconds = started.elapsed().as_secs_f64();
     bars.finish();
 
@@ -76,7 +94,7 @@ pub fn run(args: &Args) -> Result<()> {
         seed: args.seed.unwrap_or(base.seed),
         ..base
     };
-    let (result, seconds) = slam_log(&args.log, &cfg, &args.out)?;
+    let (result, seconds) = slam_log(&args.log, &args.input.read_options(), &cfg, &args.out)?;
     let s = &result.stats;
     println!(
         "scans        {} ({} filter updates, {} resamplings)",

@@ -1,10 +1,11 @@
 //! Reading a run directory, once, into the values the pipeline and the evaluation take.
 
-use super::{RunDirError, SweepIndex, read_json};
+use super::{RunDirError, SweepEntry, SweepIndex, read_json};
 use hybridmap_eval::RunTruth;
 use hybridmap_eval::WorldTruth;
 use hybridmap_eval::plane_map::{StopTruth, room_rectangle};
-use hybridmap_formats::carmen::{ParseMode, read_log};
+use hybridmap_formats::carmen::{ReadOptions, read_log};
+use hybridmap_formats::motion_limits::{MotionLimits, PoseSample};
 use hybridmap_formats::read_cloud;
 use hybridmap_formats::tum::read_tum;
 use hybridmap_geometry::{Point3, Pose2};
@@ -44,23 +45,25 @@ struct ScannerSettings {
     mount_m: [f64; 3],
 }
 
-/// Loads the run directory `dir`: the planar scans of `log.clf` (malformed lines skipped,
-/// each a warning), every stop's cloud of `sweeps.json`, the scanner's mount from
-/// `config.json`, and the truth when there is a `truth/` folder.
-pub fn load(dir: &Path) -> Result<LoadedRun, RunDirError> {
+/// Loads the run directory `dir`: the planar scans of `log.clf` (read by `read`: malformed
+/// or implausible lines skipped, each a warning, in lenient mode), every stop's cloud of
+/// `sweeps.json`, the scanner's mount from `config.json`, and the truth when there is a
+/// `truth/` folder.
+pub fn load(dir: &Path, read: &ReadOptions) -> Result<LoadedRun, RunDirError> {
     let log_path = dir.join("log.clf");
     if !log_path.exists() {
         return Err(RunDirError::NotARun(dir.to_path_buf()));
     }
     let index_path = dir.join("sweeps.json");
     let index: SweepIndex = read_json(&index_path)?;
+    check_index(&index_path, &index, &read.motion)?;
     let scanner_in_robot_m = scanner_mount(dir)?;
 
-    let log = read_log(&log_path, ParseMode::Lenient)?;
+    let log = read_log(&log_path, *read)?;
     let mut warnings: Vec<String> = log
         .warnings
         .iter()
-        .map(|w| format!("skipped a malformed line: {w}"))
+        .map(|w| format!("skipped {w}"))
         .collect();
     let laser = range_scans(&log);
     warnings.extend(
@@ -85,10 +88,11 @@ pub fn load(dir: &Path) -> Result<LoadedRun, RunDirError> {
 
     let truth = if dir.join("truth/world.json").exists() {
         let all: Vec<usize> = (0..index.stops.len()).collect();
-        let trajectory: Vec<(f64, Pose2)> = read_tum(&dir.join("truth/trajectory.tum"))?
-            .iter()
-            .map(|p| (p.timestamp_s, p.planar()))
-            .collect();
+        let trajectory: Vec<(f64, Pose2)> =
+            read_tum(&dir.join("truth/trajectory.tum"), &read.motion)?
+                .iter()
+                .map(|p| (p.timestamp_s, p.planar()))
+                .collect();
         Some(RunTruth {
             trajectory,
             stops: stop_truth(dir, &index, &all)?,
@@ -106,6 +110,55 @@ pub fn load(dir: &Path) -> Result<LoadedRun, RunDirError> {
         truth,
         warnings,
     })
+}
+
+/// An error unless every stop of `index` has a finite time and pose, the stops follow each
+/// other in time, and the robot's poses between them are possible motions.
+fn check_index(path: &Path, index: &SweepIndex, motion: &MotionLimits) -> Result<(), RunDirError> {
+    let bad = |k: usize, why: String| RunDirError::BadStop {
+        path: path.to_path_buf(),
+        entry: k,
+        why,
+    };
+    let mut previous: Option<&SweepEntry> = None;
+    for (k, entry) in index.stops.iter().enumerate() {
+        let p = entry.pose;
+        if ![entry.timestamp_s, p.x, p.y, p.theta]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(bad(
+                k,
+                "its time stamp or pose is not a finite number".into(),
+            ));
+        }
+        if let Some(before) = previous {
+            if entry.timestamp_s < before.timestamp_s {
+                return Err(bad(
+                    k,
+                    format!(
+                        "it starts at {} s, before the stop ahead of it ({} s)",
+                        entry.timestamp_s, before.timestamp_s
+                    ),
+                ));
+            }
+            let sample = |e: &SweepEntry| {
+                PoseSample::planar(e.timestamp_s, e.pose.x, e.pose.y, e.pose.theta)
+            };
+            if let Some(excess) = motion.excess(&sample(before), &sample(entry)) {
+                return Err(bad(
+                    k,
+                    format!(
+                        "the robot would have moved {:.1} m and turned {:.2} rad in {:.1} s since \
+                         the stop ahead of it: not a possible motion",
+                        excess.distance_m, excess.turn_rad, excess.interval_s
+                    ),
+                ));
+            }
+        }
+        previous = Some(entry);
+    }
+    Ok(())
 }
 
 /// Where the run `dir`'s 3D scanner sits in the robot frame, from its `config.json`

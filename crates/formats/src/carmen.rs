@@ -28,6 +28,7 @@
 
 mod message;
 mod parse;
+mod screen;
 #[cfg(test)]
 mod test_support;
 mod writer;
@@ -36,4 +37,5 @@ pub use message::{
     CarmenLog, LaserKind, LaserScan, Message, Odometry, ParseMode, old_format_increment,
 };
 pub use parse::{parse_log, parse_message, read_log};
+pub use screen::ReadOptions;
 pub use writer::{format_message, write_log};

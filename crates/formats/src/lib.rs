@@ -12,6 +12,7 @@ mod error;
 pub mod label_image;
 pub mod lzf;
 pub mod map_server;
+pub mod motion_limits;
 pub mod pcd;
 pub mod ply;
 mod scalar;

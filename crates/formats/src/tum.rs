@@ -1,10 +1,12 @@
 //! TUM RGB-D trajectories: one pose per line, `timestamp tx ty tz qx qy qz qw`.
 //!
 //! Blank lines and lines starting with `#` are skipped. Every other line must have exactly
-//! eight numbers, all finite, and a non-zero quaternion (which is normalized).
+//! eight numbers, all finite, and a non-zero quaternion (which is normalized). A pose no
+//! robot within the [`MotionLimits`] could reach from the one before is an error too.
 
 use crate::FormatError;
 use crate::atomic::write_atomically;
+use crate::motion_limits::{MotionLimits, PoseSample, implausible_samples};
 use hybridmap_geometry::nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use hybridmap_geometry::{Isometry3, Pose2};
 use std::fs::File;
@@ -43,15 +45,56 @@ impl StampedPose {
     }
 }
 
-/// Reads a TUM trajectory file.
-pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, FormatError> {
+/// Reads a TUM trajectory file whose motion stays within `limits`.
+pub fn read_tum(path: &Path, limits: &MotionLimits) -> Result<Vec<StampedPose>, FormatError> {
     let file = File::open(path).map_err(|e| FormatError::io(path, e))?;
-    parse_tum(BufReader::new(file), path)
+    parse_tum(BufReader::new(file), path, limits)
 }
 
 /// Parses a TUM trajectory from a reader; `name` is used in messages.
-pub fn parse_tum(mut reader: impl BufRead, name: &Path) -> Result<Vec<StampedPose>, FormatError> {
+pub fn parse_tum(
+    reader: impl BufRead,
+    name: &Path,
+    limits: &MotionLimits,
+) -> Result<Vec<StampedPose>, FormatError> {
+    limits
+        .check()
+        .map_err(|m| FormatError::invalid(name, crate::Location::None, m))?;
+    let (poses, lines) = parse_lines(reader, name)?;
+    let samples: Vec<PoseSample> = poses
+        .iter()
+        .map(|p| {
+            let t = p.pose.translation.vector;
+            let q = p.pose.rotation.quaternion();
+            PoseSample {
+                timestamp_s: p.timestamp_s,
+                position_m: [t.x, t.y, t.z],
+                orientation: [q.w, q.i, q.j, q.k],
+            }
+        })
+        .collect();
+    if let Some(bad) = implausible_samples(&samples, limits).first() {
+        return Err(FormatError::at_line(
+            name,
+            lines[bad.index],
+            format!(
+                "pose {} (the limits are {} m/s and {:.2} rad/s)",
+                bad.describe(|i| lines[i]),
+                limits.max_speed_m_s,
+                limits.max_turn_rate_rad_s
+            ),
+        ));
+    }
+    Ok(poses)
+}
+
+/// The poses of a TUM file and the line of each.
+fn parse_lines(
+    mut reader: impl BufRead,
+    name: &Path,
+) -> Result<(Vec<StampedPose>, Vec<usize>), FormatError> {
     let mut out = Vec::new();
+    let mut lines = Vec::new();
     let mut buf = Vec::new();
     let mut line_no = 0usize;
     loop {
@@ -96,6 +139,7 @@ pub fn parse_tum(mut reader: impl BufRead, name: &Path) -> Result<Vec<StampedPos
         if !(q.norm().is_finite() && q.norm() > 1e-12) {
             return Err(err("the quaternion is zero".into()));
         }
+        lines.push(line_no);
         out.push(StampedPose {
             timestamp_s: v[0],
             pose: Isometry3::from_parts(
@@ -104,7 +148,7 @@ pub fn parse_tum(mut reader: impl BufRead, name: &Path) -> Result<Vec<StampedPos
             ),
         });
     }
-    Ok(out)
+    Ok((out, lines))
 }
 
 /// Writes a TUM trajectory atomically: stamps with 9 decimals, translations with 6 and
@@ -132,14 +176,18 @@ mod tests {
     use proptest::prelude::*;
 
     fn parse(text: &str) -> Result<Vec<StampedPose>, FormatError> {
-        parse_tum(text.as_bytes(), Path::new("traj.tum"))
+        parse_tum(
+            text.as_bytes(),
+            Path::new("traj.tum"),
+            &MotionLimits::default(),
+        )
     }
 
     #[test]
     fn parses_and_skips_comments() -> Result<(), FormatError> {
         let poses = parse(
             "# timestamp tx ty tz qx qy qz qw\n\n1000.000000 0.600266 -0.032033 0 0 0 -0.176404537 0.984317753\n\
-             1000.5 1 2 3 0 0 0 2\r\n",
+             1002 1 2 3 0 0 0 2\r\n",
         )?;
         assert_eq!(poses.len(), 2);
         let p = poses[0].planar();
@@ -152,6 +200,23 @@ mod tests {
         assert!((poses[1].pose.rotation.angle()).abs() < 1e-12); // normalized identity
         assert!(parse("")?.is_empty());
         Ok(())
+    }
+
+    #[test]
+    fn an_impossible_step_is_an_error_naming_both_lines() {
+        let text = "0 0 0 0 0 0 0 1\n0.5 0.4 0 0 0 0 0 1\n1.0 23546269 0 0 0 0 0 1\n\
+                    1.5 1.2 0 0 0 0 0 1\n2.0 1.6 0 0 0 0 0 1\n";
+        let e = parse(text).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            e.contains("traj.tum line 3: pose moves 23546 km") && e.contains("from line 2"),
+            "{e}"
+        );
+        let loose = MotionLimits {
+            max_speed_m_s: 1e8,
+            ..MotionLimits::default()
+        };
+        let poses = parse_tum(text.as_bytes(), Path::new("traj.tum"), &loose);
+        assert_eq!(poses.map(|p| p.len()).unwrap_or(0), 5);
     }
 
     #[test]
@@ -172,9 +237,13 @@ mod tests {
             let e = parse(text).err().map(|e| e.to_string()).unwrap_or_default();
             assert!(e.contains(expected), "{text:?}: {e}");
         }
-        let e = parse_tum(&b"1 2 \xff 4 5 6 7 8\n"[..], Path::new("t.tum"))
-            .err()
-            .map(|e| e.to_string());
+        let e = parse_tum(
+            &b"1 2 \xff 4 5 6 7 8\n"[..],
+            Path::new("t.tum"),
+            &MotionLimits::default(),
+        )
+        .err()
+        .map(|e| e.to_string());
         assert!(e.unwrap_or_default().starts_with("t.tum line 1: column 3"));
     }
 
@@ -204,7 +273,8 @@ mod tests {
             let path = dir.path().join("t.tum");
             let poses: Vec<StampedPose> = poses.iter().map(|&(s, x, y, t)| StampedPose::from_planar(s, Pose2::new(x, y, t))).collect();
             write_tum(&path, &poses).map_err(|e| TestCaseError::fail(e.to_string()))?;
-            let back = read_tum(&path).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let loose = MotionLimits { max_speed_m_s: 1e12, max_turn_rate_rad_s: 1e12 };
+            let back = read_tum(&path, &loose).map_err(|e| TestCaseError::fail(e.to_string()))?;
             prop_assert_eq!(back.len(), poses.len());
             for (a, b) in poses.iter().zip(&back) {
                 prop_assert!((a.timestamp_s - b.timestamp_s).abs() < 1e-9);
@@ -216,7 +286,7 @@ mod tests {
 
         #[test]
         fn garbage_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
-            let _ = parse_tum(&bytes[..], Path::new("g.tum"));
+            let _ = parse_tum(&bytes[..], Path::new("g.tum"), &MotionLimits::default());
         }
     }
 }

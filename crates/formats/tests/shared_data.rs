@@ -56,7 +56,7 @@ fn every_file_loads() -> TestResult {
             if n.ends_with(".clf.gz") {
                 carmen::read_log(&path, ParseMode::Strict)?;
             } else if n.ends_with(".tum") {
-                tum::read_tum(&path)?;
+                tum::read_tum(&path, &Default::default())?;
             } else if n.ends_with(".png") {
                 map_server::read_grayscale(&path)?;
             } else if n.ends_with(".pcd") {
@@ -107,7 +107,10 @@ fn carmen_logs_and_trajectories() -> TestResult {
             assert!((l.beam_angle_rad(0) + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
             assert!(l.beam_angle_rad(beams - 1) < std::f64::consts::FRAC_PI_2);
         }
-        let traj = tum::read_tum(&dir.join(format!("{stem}.gmapping.tum")))?;
+        let traj = tum::read_tum(
+            &dir.join(format!("{stem}.gmapping.tum")),
+            &Default::default(),
+        )?;
         assert_eq!(traj.len(), scans, "{stem}");
         assert!(
             (traj[0].timestamp_s - lasers[0].timestamp_s).abs() < 1e-6,
@@ -328,7 +331,7 @@ fn load(path: &Path) -> Result<(), FormatError> {
     if n.ends_with(".clf.gz") || n.ends_with(".clf") {
         carmen::read_log(path, ParseMode::Strict).map(|_| ())
     } else if n.ends_with(".tum") {
-        tum::read_tum(path).map(|_| ())
+        tum::read_tum(path, &Default::default()).map(|_| ())
     } else if n.ends_with(".png") {
         map_server::read_grayscale(path).map(|_| ())
     } else {

@@ -9,9 +9,14 @@ use hybridmap_slam::RangeScan;
 pub struct LaserLog {
     /// Usable scans in log order.
     pub scans: Vec<RangeScan>,
+    /// The log line of each of `scans`.
+    pub lines: Vec<usize>,
     /// Scans skipped, with the reason, by log line.
     pub skipped: Vec<(usize, String)>,
 }
+
+/// A laser logged farther than this from the robot's origin is a corrupt pose, metres.
+const MAX_LASER_OFFSET_M: f64 = 10.0;
 
 /// The laser that gives the trajectory its poses: the front laser if the log has one, else
 /// the first `ROBOTLASER`, else the first laser of any kind.
@@ -87,10 +92,23 @@ pub fn range_scans(log: &CarmenLog) -> LaserLog {
                 .push((scan.line, "no odometry pose for this scan".into()));
             continue;
         };
+        let robot_from_laser = mount(scan, &params);
+        let offset_m = robot_from_laser.x.hypot(robot_from_laser.y);
+        if !(offset_m <= MAX_LASER_OFFSET_M && robot_from_laser.theta.is_finite()) {
+            out.skipped.push((
+                scan.line,
+                format!(
+                    "the laser sits {offset_m:.1} m from the robot, more than the \
+                     {MAX_LASER_OFFSET_M} m a laser may be mounted off its center"
+                ),
+            ));
+            continue;
+        }
+        out.lines.push(scan.line);
         out.scans.push(RangeScan {
             timestamp_s: scan.timestamp_s,
             odom_pose,
-            robot_from_laser: mount(scan, &params),
+            robot_from_laser,
             start_angle_rad: scan.start_angle_rad,
             angle_increment_rad: scan.angle_increment_rad,
             max_range_m: scan.max_range_m,

@@ -22,6 +22,9 @@ pub struct SlamConfig {
     pub match_beams: usize,
     /// Readings beyond this are not used, metres.
     pub max_range_m: f64,
+    /// The largest map, metres on a side: a log whose odometry and beams span more is an
+    /// error (a corrupt pose), and no grid grows past it.
+    pub max_extent_m: f64,
     /// Motion noise: rotation from rotation (rad/rad).
     pub alpha_rot_rot: f64,
     /// Motion noise: rotation from translation (rad/m).
@@ -67,6 +70,7 @@ impl Default for SlamConfig {
             update_angle_rad: 0.2,
             match_beams: 240,
             max_range_m: 20.0,
+            max_extent_m: 2000.0,
             alpha_rot_rot: 0.05,
             alpha_rot_trans: 0.05,
             alpha_trans_trans: 0.02,

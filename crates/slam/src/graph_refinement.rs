@@ -83,9 +83,9 @@ fn submap(
     center: &Pose2,
     path: &[Pose2],
     obs: &[Observation],
-    res: f64,
+    cfg: &SlamConfig,
 ) -> Grid {
-    let mut grid = Grid::new(res);
+    let mut grid = Grid::new(cfg.resolution_m, cfg.max_extent_m);
     let inverse = center.inverse();
     let ends: Vec<(f64, f64)> = members
         .iter()
@@ -346,7 +346,7 @@ fn loop_closures(
             let members: Vec<usize> = (0..n)
                 .filter(|&m| (travel[m] - travel[*i]).abs() <= gcfg.submap_travel_m)
                 .collect();
-            let map = submap(&members, &poses[*i], poses, obs, cfg.resolution_m);
+            let map = submap(&members, &poses[*i], poses, obs, cfg);
             js.iter()
                 .filter_map(|&j| {
                     let guess = poses[*i].delta_to(&poses[j]);

@@ -12,6 +12,8 @@ const TILE_BITS: i32 = 5;
 const TILE: i32 = 1 << TILE_BITS;
 const TILE_CELLS: usize = (TILE * TILE) as usize;
 const MASK: i32 = TILE - 1;
+/// Tiles added on every side when the grid grows, so that growth is rare.
+const GROWTH_MARGIN_TILES: i64 = 4;
 
 /// One cell: hit and visit counts and the mean hit position within the cell.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -45,17 +47,30 @@ pub struct Grid {
     tiles_w: i32,
     tiles_h: i32,
     tiles: Vec<Option<Arc<Tile>>>,
+    /// The most tiles the grid may span in either direction.
+    max_tiles: i64,
 }
 
 impl Grid {
-    /// An empty grid of the given cell size.
-    pub fn new(resolution_m: f64) -> Self {
+    /// An empty grid of the given cell size that never grows past `max_extent_m` on a side
+    /// (plus its growth margin): a request to cover more leaves it as it is, and what lies
+    /// outside is not recorded.
+    pub fn new(resolution_m: f64, max_extent_m: f64) -> Self {
+        let cells = (max_extent_m / resolution_m).ceil();
+        let max_tiles = if cells.is_finite() && cells > 0.0 {
+            (cells / f64::from(TILE)).ceil().min(f64::from(1 << 20)) as i64
+                + 2 * GROWTH_MARGIN_TILES
+                + 2
+        } else {
+            0
+        };
         Grid {
             resolution_m,
             origin: (0, 0),
             tiles_w: 0,
             tiles_h: 0,
             tiles: Vec::new(),
+            max_tiles,
         }
     }
 
@@ -130,8 +145,9 @@ impl Grid {
         (x + cell.mean_x as f64 * k, y + cell.mean_y as f64 * k)
     }
 
-    /// Makes the grid cover every one of `points` (metres), keeping its contents.
-    pub fn reserve_covering(&mut self, points: impl IntoIterator<Item = (f64, f64)>) {
+    /// Makes the grid cover every one of `points` (metres), keeping its contents; false when
+    /// that would exceed its extent (see [`Grid::reserve`]).
+    pub fn reserve_covering(&mut self, points: impl IntoIterator<Item = (f64, f64)>) -> bool {
         let mut bounds: Option<((i32, i32), (i32, i32))> = None;
         for (x, y) in points {
             let c = self.cell_of(x, y);
@@ -143,14 +159,23 @@ impl Grid {
                 ),
             });
         }
-        if let Some((lo, hi)) = bounds {
-            self.reserve(lo, hi);
+        match bounds {
+            Some((lo, hi)) => self.reserve(lo, hi),
+            None => true,
         }
     }
 
-    /// Makes the grid cover the cells from `lo` to `hi` (inclusive), keeping its contents.
-    pub fn reserve(&mut self, lo: (i32, i32), hi: (i32, i32)) {
-        let floor_tile = |v: i32| v.div_euclid(TILE) * TILE;
+    /// Makes the grid cover the cells from `lo` to `hi` (inclusive), keeping its contents;
+    /// returns false, and leaves the grid as it was, when that would exceed its extent.
+    pub fn reserve(&mut self, lo: (i32, i32), hi: (i32, i32)) -> bool {
+        // In 64 bits: cells near the ends of i32 (a pose far away) must not wrap around.
+        let tile = i64::from(TILE);
+        let floor_tile = |v: i64| v.div_euclid(tile) * tile;
+        let (lo, hi) = (
+            (i64::from(lo.0), i64::from(lo.1)),
+            (i64::from(hi.0), i64::from(hi.1)),
+        );
+        let origin = (i64::from(self.origin.0), i64::from(self.origin.1));
         let (cur_lo, cur_hi) = if self.tiles_w == 0 {
             (
                 (floor_tile(lo.0), floor_tile(lo.1)),
@@ -158,10 +183,10 @@ impl Grid {
             )
         } else {
             (
-                self.origin,
+                origin,
                 (
-                    self.origin.0 + self.tiles_w * TILE,
-                    self.origin.1 + self.tiles_h * TILE,
+                    origin.0 + i64::from(self.tiles_w) * tile,
+                    origin.1 + i64::from(self.tiles_h) * tile,
                 ),
             )
         };
@@ -171,20 +196,32 @@ impl Grid {
             && hi.0 < cur_hi.0
             && hi.1 < cur_hi.1
         {
-            return;
+            return true;
         }
         // Grow with a margin of a few tiles so that growth is rare.
-        let margin = 4 * TILE;
+        let margin = GROWTH_MARGIN_TILES * tile;
         let new_lo = (
             floor_tile(lo.0.min(cur_lo.0) - margin),
             floor_tile(lo.1.min(cur_lo.1) - margin),
         );
         let new_hi = (
-            floor_tile(hi.0.max(cur_hi.0 - 1) + margin) + TILE,
-            floor_tile(hi.1.max(cur_hi.1 - 1) + margin) + TILE,
+            floor_tile(hi.0.max(cur_hi.0 - 1) + margin) + tile,
+            floor_tile(hi.1.max(cur_hi.1 - 1) + margin) + tile,
         );
-        let (w, h) = ((new_hi.0 - new_lo.0) / TILE, (new_hi.1 - new_lo.1) / TILE);
-        let mut tiles = vec![None; (w * h) as usize];
+        let (w, h) = ((new_hi.0 - new_lo.0) / tile, (new_hi.1 - new_lo.1) / tile);
+        let cell_range = i64::from(i32::MIN)..=i64::from(i32::MAX);
+        if w > self.max_tiles
+            || h > self.max_tiles
+            || !cell_range.contains(&new_lo.0)
+            || !cell_range.contains(&new_lo.1)
+            || !cell_range.contains(&new_hi.0)
+            || !cell_range.contains(&new_hi.1)
+        {
+            return false;
+        }
+        let (w, h) = (w as i32, h as i32);
+        let new_lo = (new_lo.0 as i32, new_lo.1 as i32);
+        let mut tiles = vec![None; (w as usize) * (h as usize)];
         for ty in 0..self.tiles_h {
             for tx in 0..self.tiles_w {
                 let (nx, ny) = (
@@ -199,6 +236,7 @@ impl Grid {
         self.tiles_w = w;
         self.tiles_h = h;
         self.tiles = tiles;
+        true
     }
 
     #[inline]
@@ -329,7 +367,7 @@ mod tests {
 
     #[test]
     fn a_beam_frees_its_path_and_hits_its_end() {
-        let mut g = Grid::new(0.05);
+        let mut g = Grid::new(0.05, 1000.0);
         g.reserve(g.cell_of(-1.0, -1.0), g.cell_of(3.0, 3.0));
         g.integrate_beam((0.01, 0.01), (2.01, 1.03), true);
         let end = g.cell_of(2.01, 1.03);
@@ -342,8 +380,25 @@ mod tests {
     }
 
     #[test]
+    fn the_grid_never_grows_past_its_extent() {
+        let mut g = Grid::new(0.05, 100.0);
+        assert!(g.reserve_covering([(0.0, 0.0), (90.0, 40.0)]));
+        g.integrate_beam((1.0, 1.0), (2.0, 1.0), true);
+        let tiles = g.tile_count();
+        // A pose 23,546 km away, or at the ends of the cell range, is refused, not allocated.
+        assert!(!g.reserve_covering([(8.0, 23_546_269.0)]));
+        assert!(!g.reserve_covering([(f64::MAX, -f64::MAX)]));
+        assert!(!g.reserve((i32::MIN, i32::MIN), (i32::MAX, i32::MAX)));
+        assert_eq!(g.tile_count(), tiles);
+        assert_eq!(g.get(g.cell_of(2.0, 1.0)).hits, 1);
+        // Beams outside are not recorded, and do not panic.
+        g.integrate_beam((8.0, 23_546_269.0), (9.0, 23_546_270.0), true);
+        assert_eq!(g.get(g.cell_of(9.0, 23_546_270.0)).hits, 0);
+    }
+
+    #[test]
     fn clones_share_tiles_until_written() {
-        let mut a = Grid::new(0.05);
+        let mut a = Grid::new(0.05, 1000.0);
         a.reserve((-10, -10), (100, 100));
         a.integrate_beam((0.0, 0.0), (4.0, 0.0), true);
         let mut b = a.clone();
@@ -358,7 +413,7 @@ mod tests {
 
     #[test]
     fn growing_keeps_the_contents() {
-        let mut g = Grid::new(0.1);
+        let mut g = Grid::new(0.1, 1000.0);
         g.reserve((0, 0), (10, 10));
         g.integrate_beam((0.05, 0.05), (0.55, 0.05), true);
         g.reserve((-500, -500), (500, 500));

@@ -77,6 +77,11 @@ pub fn beams_of(scan: &RangeScan, frame_from_robot: &Pose2, max_range_m: f64) ->
         }
         let a = scan.start_angle_rad + i as f64 * scan.angle_increment_rad;
         let end = frame_from_laser.transform_point(Point2::new(r * a.cos(), r * a.sin()));
+        // A non-finite beam angle or laser pose draws nowhere.
+        if !(end.x.is_finite() && end.y.is_finite() && origin.x.is_finite() && origin.y.is_finite())
+        {
+            continue;
+        }
         out.origins.push(origin);
         out.ends.push(end);
     }

@@ -74,7 +74,7 @@ impl ParticleFilter {
         let p = Particle {
             pose: start,
             log_weight: 0.0,
-            map: Grid::new(cfg.resolution_m),
+            map: Grid::new(cfg.resolution_m, cfg.max_extent_m),
             path: None,
         };
         ParticleFilter {

@@ -19,6 +19,31 @@ pub enum SlamError {
     /// A setting is out of range.
     #[error("invalid setting: {0}")]
     Config(String),
+    /// A scan's odometry pose is not a number.
+    #[error("scan {scan} (t = {timestamp_s} s) has a non-finite odometry pose")]
+    NonFinitePose {
+        /// Index of the scan in the input.
+        scan: usize,
+        /// Its time stamp, seconds.
+        timestamp_s: f64,
+    },
+    /// The odometry and the beams around it span more than the largest map: a pose far off.
+    #[error(
+        "from scan {scan} (t = {timestamp_s} s) on, the log spans {width_m:.0} x {height_m:.0} m, \
+         more than the largest map of {limit_m:.0} m on a side (a corrupt pose?)"
+    )]
+    MapTooLarge {
+        /// Index of the first scan that makes the span too large.
+        scan: usize,
+        /// Its time stamp, seconds.
+        timestamp_s: f64,
+        /// Span along x of the odometry poses widened by the range, metres.
+        width_m: f64,
+        /// Span along y, metres.
+        height_m: f64,
+        /// `SlamConfig::max_extent_m`.
+        limit_m: f64,
+    },
 }
 
 /// Figures of a run.
@@ -58,6 +83,7 @@ pub fn run_slam(
     progress: &dyn Progress,
 ) -> Result<SlamResult, SlamError> {
     check_config(cfg)?;
+    check_reach(scans, cfg)?;
     let primary: Vec<usize> = (0..scans.len()).filter(|&i| scans[i].primary).collect();
     let Some(&first) = primary.first() else {
         return Err(SlamError::NoScans);
@@ -101,7 +127,8 @@ pub fn run_slam(
     })
 }
 
-/// An error unless there are particles and the cell size lies in `(0, 1]` metres.
+/// An error unless there are particles, the cell size lies in `(0, 1]` metres and the
+/// range is positive and smaller than the largest map.
 fn check_config(cfg: &SlamConfig) -> Result<(), SlamError> {
     if cfg.particles == 0
         || !(cfg.resolution_m.is_finite() && cfg.resolution_m > 0.0 && cfg.resolution_m <= 1.0)
@@ -110,6 +137,47 @@ fn check_config(cfg: &SlamConfig) -> Result<(), SlamError> {
             "{} particles at {} m cells",
             cfg.particles, cfg.resolution_m
         )));
+    }
+    if !(cfg.max_range_m > 0.0 && cfg.max_range_m < cfg.max_extent_m && cfg.max_extent_m <= 1e7) {
+        return Err(SlamError::Config(format!(
+            "max_range_m = {} and max_extent_m = {}: the range must be positive and below the \
+             extent, the extent at most 10,000 km",
+            cfg.max_range_m, cfg.max_extent_m
+        )));
+    }
+    Ok(())
+}
+
+/// An error at the first scan whose odometry pose is not finite, or from which the poses,
+/// widened by the range and the lasers' offsets, span more than `cfg.max_extent_m`: the map
+/// could not hold what the log would draw (a corrupt pose, or a building far larger than
+/// any). Checked before the filter runs, so that such a log fails at once.
+fn check_reach(scans: &[RangeScan], cfg: &SlamConfig) -> Result<(), SlamError> {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    let mut reach = cfg.max_range_m;
+    for (i, scan) in scans.iter().enumerate() {
+        let p = scan.odom_pose;
+        let offset = scan.robot_from_laser.x.hypot(scan.robot_from_laser.y);
+        if !(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite() && offset.is_finite()) {
+            return Err(SlamError::NonFinitePose {
+                scan: i,
+                timestamp_s: scan.timestamp_s,
+            });
+        }
+        reach = reach.max(cfg.max_range_m + offset);
+        lo = [lo[0].min(p.x), lo[1].min(p.y)];
+        hi = [hi[0].max(p.x), hi[1].max(p.y)];
+        let (width_m, height_m) = (hi[0] - lo[0] + 2.0 * reach, hi[1] - lo[1] + 2.0 * reach);
+        if width_m > cfg.max_extent_m || height_m > cfg.max_extent_m {
+            return Err(SlamError::MapTooLarge {
+                scan: i,
+                timestamp_s: scan.timestamp_s,
+                width_m,
+                height_m,
+                limit_m: cfg.max_extent_m,
+            });
+        }
     }
     Ok(())
 }
@@ -188,7 +256,7 @@ fn refine_by_graph(
     let odometry: Vec<Pose2> = updates.iter().map(|u| u.1).collect();
     let (refined, s) = graph_refinement::refine(&poses, &odometry, observations, cfg);
     if !s.kept_filter_path {
-        *map = Grid::new(cfg.resolution_m);
+        *map = Grid::new(cfg.resolution_m, cfg.max_extent_m);
         for (pose, obs) in refined.iter().zip(observations) {
             integrate(map, pose, &obs.beams);
         }

@@ -170,7 +170,7 @@ mod tests {
     #[test]
     fn hill_climbing_recovers_a_displaced_pose() {
         let cfg = SlamConfig::default();
-        let mut grid = Grid::new(cfg.resolution_m);
+        let mut grid = Grid::new(cfg.resolution_m, cfg.max_extent_m);
         grid.reserve(grid.cell_of(-3.0, -3.0), grid.cell_of(3.0, 3.0));
         let truth = Pose2::new(0.1, -0.2, 0.3);
         let scan = room_scan(&truth);

@@ -3,6 +3,7 @@
 use super::message::{
     CarmenLog, LaserKind, LaserScan, Message, Odometry, ParseMode, old_format_increment,
 };
+use super::screen::{ReadOptions, screen};
 use crate::FormatError;
 use flate2::read::MultiGzDecoder;
 use hybridmap_geometry::Pose2;
@@ -12,8 +13,11 @@ use std::io::{self, BufRead, BufReader};
 use std::path::Path;
 
 /// Reads a CARMEN log, plain or gzip-compressed (recognized by its magic bytes `1f 8b`,
-/// whatever the extension). A corrupt gzip stream is an error in both modes.
-pub fn read_log(path: &Path, mode: ParseMode) -> Result<CarmenLog, FormatError> {
+/// whatever the extension). A corrupt gzip stream is an error in both modes. `options` is a
+/// [`ParseMode`] or the whole [`ReadOptions`]: poses no robot could have logged are bad
+/// lines like malformed ones.
+pub fn read_log(path: &Path, options: impl Into<ReadOptions>) -> Result<CarmenLog, FormatError> {
+    let options = options.into();
     let file = File::open(path).map_err(|e| FormatError::io(path, e))?;
     let mut reader = BufReader::with_capacity(1 << 16, file);
     let head = reader.fill_buf().map_err(|e| FormatError::io(path, e))?;
@@ -21,10 +25,10 @@ pub fn read_log(path: &Path, mode: ParseMode) -> Result<CarmenLog, FormatError> 
         parse_log(
             BufReader::with_capacity(1 << 16, MultiGzDecoder::new(reader)),
             path,
-            mode,
+            options,
         )
     } else {
-        parse_log(reader, path, mode)
+        parse_log(reader, path, options)
     }
 }
 
@@ -32,9 +36,15 @@ pub fn read_log(path: &Path, mode: ParseMode) -> Result<CarmenLog, FormatError> 
 pub fn parse_log(
     mut reader: impl BufRead,
     name: &Path,
-    mode: ParseMode,
+    options: impl Into<ReadOptions>,
 ) -> Result<CarmenLog, FormatError> {
+    let options = options.into();
+    options
+        .check()
+        .map_err(|m| FormatError::invalid(name, crate::Location::None, m))?;
+    let mode = options.mode;
     let mut log = CarmenLog::default();
+    let mut message_lines = 0usize;
     let mut buf = Vec::with_capacity(4096);
     let mut line_no = 0usize;
     loop {
@@ -50,7 +60,11 @@ pub fn parse_log(
         }
         line_no += 1;
         let text = String::from_utf8_lossy(&buf);
-        match parse_line(&text, line_no) {
+        let parsed = parse_line(&text, line_no);
+        if !matches!(parsed, Ok(Parsed::Skip)) {
+            message_lines += 1;
+        }
+        match parsed {
             Ok(Parsed::Message(m)) => log.messages.push(m),
             Ok(Parsed::Skip) => {}
             Ok(Parsed::Unknown) => log.skipped_unknown += 1,
@@ -63,6 +77,7 @@ pub fn parse_log(
             }
         }
     }
+    screen(&mut log, name, &options, message_lines)?;
     Ok(log)
 }
 
@@ -342,6 +357,7 @@ fn laser_id(digits: &str) -> Option<u32> {
 #[cfg(test)]
 mod tests {
     use super::super::test_support::{ODOM, flaser, parse};
+    use super::ReadOptions;
     use super::{parse_log, read_log};
     use crate::carmen::{LaserKind, LaserScan, Odometry, ParseMode};
     use crate::{FormatError, Location};
@@ -512,7 +528,11 @@ mod tests {
     #[test]
     fn lenient_mode_skips_and_records() -> Result<(), FormatError> {
         let text = format!("{ODOM}\nFLASER 3 1 2\n{}\nODOM x\n{ODOM}\n", flaser(180));
-        let log = parse(&text, ParseMode::Lenient)?;
+        let any_share = ReadOptions {
+            max_skipped_share: 1.0,
+            ..ReadOptions::from(ParseMode::Lenient)
+        };
+        let log = parse(&text, any_share)?;
         assert_eq!(log.messages.len(), 3);
         assert_eq!(log.warnings.len(), 2);
         assert_eq!(log.warnings[0].location(), Location::Line(2));
@@ -524,6 +544,23 @@ mod tests {
         );
         assert_eq!(log.lasers().count(), 1);
         assert!(parse(&text, ParseMode::Strict).is_err());
+        Ok(())
+    }
+
+    #[test]
+    fn a_log_that_loses_more_than_its_share_is_an_error() -> Result<(), FormatError> {
+        // 2 bad lines of 20: 10 % may go, 10 % is allowed.
+        let good: String = (0..18).map(|_| format!("{ODOM}\n")).collect();
+        let text = format!("{good}ODOM x\nODOM y\n");
+        assert_eq!(parse(&text, ParseMode::Lenient)?.warnings.len(), 2);
+        // 3 of 21 is too many, and the error says how many and names the first.
+        let e = parse(&format!("{text}ODOM z\n"), ParseMode::Lenient)
+            .expect_err("too many skipped lines")
+            .to_string();
+        assert!(
+            e.contains("3 of 21 lines (14.3 %)") && e.contains("line 19"),
+            "{e}"
+        );
         Ok(())
     }
 

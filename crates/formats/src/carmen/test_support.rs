@@ -1,11 +1,14 @@
 //! Helpers of the CARMEN tests: parsing a text and sample lines.
 
-use super::{CarmenLog, ParseMode, parse_log};
+use super::{CarmenLog, parse_log};
 use crate::FormatError;
 use std::path::Path;
 
-pub(super) fn parse(text: &str, mode: ParseMode) -> Result<CarmenLog, FormatError> {
-    parse_log(text.as_bytes(), Path::new("log.clf"), mode)
+pub(super) fn parse(
+    text: &str,
+    options: impl Into<super::ReadOptions>,
+) -> Result<CarmenLog, FormatError> {
+    parse_log(text.as_bytes(), Path::new("log.clf"), options)
 }
 
 pub(super) fn flaser(n: usize) -> String {
