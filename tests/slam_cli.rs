@@ -177,3 +177,130 @@ fn a_truncated_compressed_log_fails_with_its_name_and_no_output() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.join("trajectory.tum").exists());
 }
+
+/// The log of [`RUN`] with `edit` applied to its lines; returns the path written.
+fn edited_log(
+    dir: &std::path::Path,
+    name: &str,
+    mut edit: impl FnMut(&mut Vec<String>),
+) -> std::path::PathBuf {
+    let shared = RUN.get();
+    let log = std::fs::read_to_string(shared.run.join("log.clf")).expect("log");
+    let mut lines: Vec<String> = log.lines().map(str::to_string).collect();
+    edit(&mut lines);
+    let path = dir.join(name);
+    std::fs::write(&path, lines.join("\n")).expect("write");
+    path
+}
+
+/// Indices of the lines starting with `kind`.
+fn lines_of(lines: &[String], kind: &str) -> Vec<usize> {
+    (0..lines.len())
+        .filter(|&i| lines[i].starts_with(kind))
+        .collect()
+}
+
+/// Replaces token `k` of a message line.
+fn set_token(line: &mut String, k: usize, value: &str) {
+    let mut t: Vec<&str> = line.split_whitespace().collect();
+    t[k] = value;
+    *line = t.join(" ");
+}
+
+/// A laser pose whose `y` lost its decimal point (`2.546269` read as `23546269`, the line
+/// of a real log that once aborted the filter with a capacity overflow) and an odometry
+/// pose 40 km away: each line is skipped with a warning naming it, and the map is made.
+#[test]
+fn a_pose_no_robot_could_reach_is_skipped_with_a_warning() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let mut corrupted = (0, 0);
+    let log = edited_log(tmp.path(), "corrupt.clf", |lines| {
+        let flaser = lines_of(lines, "FLASER");
+        let odom = lines_of(lines, "ODOM");
+        let (f, o) = (flaser[flaser.len() / 2], odom[odom.len() / 3]);
+        let n: usize = lines[f]
+            .split_whitespace()
+            .nth(1)
+            .expect("count")
+            .parse()
+            .expect("n");
+        set_token(&mut lines[f], 2 + n + 1, "23546269");
+        set_token(&mut lines[o], 1, "40000.5");
+        corrupted = (f + 1, o + 1);
+    });
+    let out = tmp.path().join("out");
+    let o = hybridmap(&["slam", s(&log), "--out", s(&out), "--particles", "4"]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.matches("warning").count(), 2, "{err}");
+    for line in [corrupted.0, corrupted.1] {
+        assert!(err.contains(&format!("corrupt.clf line {line}: ")), "{err}");
+    }
+    assert!(
+        err.contains("23546 km") && err.contains("not a possible motion"),
+        "{err}"
+    );
+    let map = read_map(&out.join("map.yaml")).expect("map");
+    // The two rooms and the range around them, not a map stretched towards the bad pose.
+    assert!(
+        map.width as f64 * map.resolution_m < 60.0 && map.height as f64 * map.resolution_m < 60.0,
+        "{} x {} cells",
+        map.width,
+        map.height
+    );
+}
+
+/// When more than the share a log may lose is skipped, the log is refused with the count and
+/// no output; `--max-skipped-share` allows more.
+#[test]
+fn a_log_that_loses_too_many_lines_is_refused() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let log = edited_log(tmp.path(), "many.clf", |lines| {
+        for k in lines_of(lines, "ODOM").into_iter().step_by(2) {
+            lines[k] = "ODOM not a number".into();
+        }
+    });
+    let out = tmp.path().join("out");
+    let o = hybridmap(&["slam", s(&log), "--out", s(&out), "--particles", "4"]);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("many.clf") && err.contains("more than the 10.0 %"),
+        "{err}"
+    );
+    assert!(!out.join("map.pgm").exists());
+    // With a larger share allowed, the same log maps.
+    let o = hybridmap(&[
+        "slam",
+        s(&log),
+        "--out",
+        s(&out),
+        "--particles",
+        "4",
+        "--max-skipped-share",
+        "0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A log whose odometry and range span more than the largest map is an error naming the
+/// line of the scan from which on it does, before the filter runs; no output is written.
+#[test]
+fn a_log_wider_than_the_largest_map_is_an_error_naming_the_line() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let config = tmp.path().join("small.toml");
+    // The tour spans 7 m, and beams reach 20 m beyond it: 47 m.
+    std::fs::write(&config, "max_extent_m = 45.0\n").expect("write");
+    let out = tmp.path().join("out");
+    let shared = RUN.get();
+    let log = shared.run.join("log.clf");
+    let o = hybridmap(&["slam", s(&log), "--out", s(&out), "--config", s(&config)]);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("log.clf line ") && err.contains("more than the largest map of 45 m"),
+        "{err}"
+    );
+    assert!(!out.join("map.pgm").exists());
+}

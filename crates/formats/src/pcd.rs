@@ -8,6 +8,8 @@
 //! becomes `k` channels named `NAME_0` .. `NAME_{k-1}`; fields named `_` (padding) are
 //! skipped. Types: `F` with `SIZE` 4 or 8, `I`/`U` with `SIZE` 1, 2, 4 or 8; 8-byte integers
 //! are kept as [`ScalarKind::F64`](crate::ScalarKind::F64) channels (exact up to 2^53).
+//! A point may hold at most 65536 values (the sum of the `COUNT`s): a corrupt `COUNT` is an
+//! error, not gigabytes reserved for the channels it announces.
 //!
 //! Fields named `rgb` or `rgba` stored as `F 4` hold PCL's float-packed colour: their bit
 //! pattern is kept, as the `u32` value of those bits in a [`ScalarKind::U32`](crate::ScalarKind::U32) channel (so

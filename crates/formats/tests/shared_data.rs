@@ -443,3 +443,56 @@ fn truncated_and_garbled_copies_fail_cleanly() -> TestResult {
     }
     Ok(())
 }
+
+/// The first 400 lines of the intel log with the laser pose's `y` of line 235 read without
+/// its decimal point (`2.546269` as `23546269`: the input that once aborted `slam`): in
+/// lenient mode that one message is dropped with a warning naming its line and the jump,
+/// in strict mode it is the error.
+#[test]
+fn a_laser_pose_without_its_decimal_point_is_one_skipped_line() -> TestResult {
+    let Some(dir) = data_dir("laser2d") else {
+        return Ok(());
+    };
+    use std::io::Read;
+    let mut text = String::new();
+    flate2::read::MultiGzDecoder::new(std::fs::File::open(dir.join("intel.clf.gz"))?)
+        .read_to_string(&mut text)?;
+    let mut lines: Vec<String> = text.lines().take(400).map(str::to_string).collect();
+    let mut tokens: Vec<String> = lines[234].split_whitespace().map(str::to_string).collect();
+    assert_eq!(tokens[0], "FLASER");
+    let n: usize = tokens[1].parse()?;
+    let y = &mut tokens[2 + n + 1];
+    assert_eq!(y, "2.546269", "line 235 of intel.clf changed");
+    *y = "23546269".into();
+    lines[234] = tokens.join(" ");
+    let tmp = tempfile::tempdir()?;
+    let path = tmp.path().join("intel-400.clf");
+    std::fs::write(&path, lines.join("\n"))?;
+
+    let clean = carmen::parse_log(
+        text.lines()
+            .take(400)
+            .collect::<Vec<_>>()
+            .join("\n")
+            .as_bytes(),
+        &path,
+        ParseMode::Lenient,
+    )?;
+    let log = carmen::read_log(&path, ParseMode::Lenient)?;
+    assert_eq!(log.warnings.len(), 1);
+    let w = log.warnings[0].to_string();
+    assert!(
+        w.contains("intel-400.clf line 235: FLASER: laser pose moves 23546 km"),
+        "{w}"
+    );
+    assert_eq!(log.messages.len(), clean.messages.len() - 1);
+    let e = carmen::read_log(&path, ParseMode::Strict)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(
+        e.contains("line 235") && e.contains("not a possible motion"),
+        "{e}"
+    );
+    Ok(())
+}

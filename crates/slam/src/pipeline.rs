@@ -29,7 +29,7 @@ pub enum SlamError {
     },
     /// The odometry and the beams around it span more than the largest map: a pose far off.
     #[error(
-        "from scan {scan} (t = {timestamp_s} s) on, the log spans {width_m:.0} x {height_m:.0} m, \
+        "from scan {scan} (t = {timestamp_s} s) on, the log spans {width_m:.1} x {height_m:.1} m, \
          more than the largest map of {limit_m:.0} m on a side (a corrupt pose?)"
     )]
     MapTooLarge {

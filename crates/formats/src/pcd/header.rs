@@ -67,7 +67,7 @@ pub(super) fn parse_header(bytes: &[u8], name: &Path) -> Result<Header, FormatEr
     let nf = names.len();
     check_len(name, nf, sizes_line, "SIZE", &sizes)?;
     check_len(name, nf, types_line, "TYPE", &types)?;
-    let counts = field_counts(name, nf, &lines.counts)?;
+    let counts = field_counts(name, nf, &lines.counts, fields_line)?;
     let fields = parse_fields(
         name,
         &names,
@@ -258,10 +258,22 @@ fn check_len(
     }
 }
 
-/// The `COUNT` of each field (1 for all without a `COUNT` line).
-fn field_counts(name: &Path, nf: usize, counts: &ListLine) -> Result<Vec<usize>, FormatError> {
+/// The most values a point may hold, the sum of the fields' `COUNT`s: far more than any PCL
+/// point type has (`ShapeContext1980` holds 1989), few enough that a corrupt `COUNT` (one
+/// digit more, a sign lost) cannot make a header of a few bytes reserve gigabytes for the
+/// channels it announces.
+const MAX_VALUES_PER_POINT: usize = 1 << 16;
+
+/// The `COUNT` of each field (1 for all without a `COUNT` line); `fields_line` is the line
+/// of `FIELDS`, where an error is reported without a `COUNT` line.
+fn field_counts(
+    name: &Path,
+    nf: usize,
+    counts: &ListLine,
+    fields_line: usize,
+) -> Result<Vec<usize>, FormatError> {
     let err = |line: usize, msg: String| FormatError::at_line(name, line, msg);
-    let counts: Vec<usize> = match counts {
+    let values: Vec<usize> = match counts {
         Some((line, c)) => {
             check_len(name, nf, *line, "COUNT", c)?;
             c.iter()
@@ -276,7 +288,21 @@ fn field_counts(name: &Path, nf: usize, counts: &ListLine) -> Result<Vec<usize>,
         }
         None => vec![1; nf],
     };
-    Ok(counts)
+    let total = values.iter().fold(0usize, |sum, &k| sum.saturating_add(k));
+    if total > MAX_VALUES_PER_POINT {
+        let (line, what) = match counts {
+            Some((line, _)) => (*line, "COUNT"),
+            None => (fields_line, "FIELDS"),
+        };
+        return Err(err(
+            line,
+            format!(
+                "{what}: the fields hold {total} values per point, more than the \
+                 {MAX_VALUES_PER_POINT} a point may have"
+            ),
+        ));
+    }
+    Ok(values)
 }
 
 /// The fields of `FIELDS`, with the scalar types of `SIZE` and `TYPE`.

@@ -36,8 +36,8 @@ pub const SPECIAL_NUMBERS: &[&str] = &[
 
 /// Short byte strings worth inserting into text formats.
 const DICTIONARY: &[&[u8]] = &[
-    b"\n", b"\r\n", b" ", b"\t", b"#", b"-", b".", b"e", b"0", b"9", b",", b"nan", b"\0",
-    b"\xff", b"\xc3", b"[", b"]", b"{", b":", b"\"",
+    b"\n", b"\r\n", b" ", b"\t", b"#", b"-", b".", b"e", b"0", b"9", b",", b"nan", b"\0", b"\xff",
+    b"\xc3", b"[", b"]", b"{", b":", b"\"",
 ];
 
 /// One change to an input.
@@ -272,7 +272,10 @@ mod tests {
     #[test]
     fn number_tokens_skip_words() {
         let text = b"ROBOTLASER1 -1.5 2e-3 x_1 .5 7. nan 10";
-        let spans: Vec<&[u8]> = number_tokens(text).iter().map(|&(a, b)| &text[a..b]).collect();
+        let spans: Vec<&[u8]> = number_tokens(text)
+            .iter()
+            .map(|&(a, b)| &text[a..b])
+            .collect();
         assert_eq!(spans, [&b"-1.5"[..], b"2e-3", b".5", b"7.", b"10"]);
     }
 }
