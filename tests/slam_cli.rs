@@ -299,7 +299,7 @@ fn a_log_wider_than_the_largest_map_is_an_error_naming_the_line() {
     let err = stderr(&o);
     assert!(!o.status.success(), "{err}");
     assert!(
-        err.contains("log.clf line ") && err.contains("more than the largest map of 45 m"),
+        err.contains("log.clf line ") && err.contains("more than the largest map: 45 m on a side"),
         "{err}"
     );
     assert!(!out.join("map.pgm").exists());

@@ -79,7 +79,7 @@ pub fn load_world(spec: &str, plan_resolution_m: f64) -> Result<World> {
             resolution_m: map.resolution_m,
             free_threshold: 250,
         };
-        return Ok(world_from_floor_plan(&name, &plan, 2.8));
+        return Ok(world_from_floor_plan(&name, &plan, 2.8)?);
     }
     if extension == "png" || extension == "pgm" {
         if !(plan_resolution_m.is_finite() && plan_resolution_m > 0.0) {
@@ -95,7 +95,7 @@ pub fn load_world(spec: &str, plan_resolution_m: f64) -> Result<World> {
             resolution_m: plan_resolution_m,
             free_threshold: 250,
         };
-        return Ok(world_from_floor_plan(&name, &plan, 2.8));
+        return Ok(world_from_floor_plan(&name, &plan, 2.8)?);
     }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read the world file {}", path.display()))?;

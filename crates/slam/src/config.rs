@@ -25,6 +25,9 @@ pub struct SlamConfig {
     /// The largest map, metres on a side: a log whose odometry and beams span more is an
     /// error (a corrupt pose), and no grid grows past it.
     pub max_extent_m: f64,
+    /// The most cells the map's bounding box may hold (the dense map written at the end has
+    /// one byte per cell): a log that spans more is an error that asks for coarser cells.
+    pub max_map_cells: u64,
     /// Motion noise: rotation from rotation (rad/rad).
     pub alpha_rot_rot: f64,
     /// Motion noise: rotation from translation (rad/m).
@@ -71,6 +74,7 @@ impl Default for SlamConfig {
             match_beams: 240,
             max_range_m: 20.0,
             max_extent_m: 2000.0,
+            max_map_cells: 1 << 28,
             alpha_rot_rot: 0.05,
             alpha_rot_trans: 0.05,
             alpha_trans_trans: 0.02,

@@ -27,10 +27,11 @@ pub enum SlamError {
         /// Its time stamp, seconds.
         timestamp_s: f64,
     },
-    /// The odometry and the beams around it span more than the largest map: a pose far off.
+    /// The odometry and the beams around it span more than the largest map: a pose far off,
+    /// or a building too large for the cell size.
     #[error(
         "from scan {scan} (t = {timestamp_s} s) on, the log spans {width_m:.1} x {height_m:.1} m, \
-         more than the largest map of {limit_m:.0} m on a side (a corrupt pose?)"
+         more than the largest map: {limit}"
     )]
     MapTooLarge {
         /// Index of the first scan that makes the span too large.
@@ -41,8 +42,8 @@ pub enum SlamError {
         width_m: f64,
         /// Span along y, metres.
         height_m: f64,
-        /// `SlamConfig::max_extent_m`.
-        limit_m: f64,
+        /// Which limit it exceeds.
+        limit: String,
     },
 }
 
@@ -149,7 +150,8 @@ fn check_config(cfg: &SlamConfig) -> Result<(), SlamError> {
 }
 
 /// An error at the first scan whose odometry pose is not finite, or from which the poses,
-/// widened by the range and the lasers' offsets, span more than `cfg.max_extent_m`: the map
+/// widened by the range and the lasers' offsets, span more than `cfg.max_extent_m` or more
+/// than `cfg.max_map_cells` cells: the map
 /// could not hold what the log would draw (a corrupt pose, or a building far larger than
 /// any). Checked before the filter runs, so that such a log fails at once.
 fn check_reach(scans: &[RangeScan], cfg: &SlamConfig) -> Result<(), SlamError> {
@@ -169,15 +171,24 @@ fn check_reach(scans: &[RangeScan], cfg: &SlamConfig) -> Result<(), SlamError> {
         lo = [lo[0].min(p.x), lo[1].min(p.y)];
         hi = [hi[0].max(p.x), hi[1].max(p.y)];
         let (width_m, height_m) = (hi[0] - lo[0] + 2.0 * reach, hi[1] - lo[1] + 2.0 * reach);
-        if width_m > cfg.max_extent_m || height_m > cfg.max_extent_m {
-            return Err(SlamError::MapTooLarge {
-                scan: i,
-                timestamp_s: scan.timestamp_s,
-                width_m,
-                height_m,
-                limit_m: cfg.max_extent_m,
-            });
-        }
+        let cells = (width_m / cfg.resolution_m).ceil() * (height_m / cfg.resolution_m).ceil();
+        let limit = if width_m > cfg.max_extent_m || height_m > cfg.max_extent_m {
+            format!("{} m on a side (a corrupt pose?)", cfg.max_extent_m)
+        } else if cells > cfg.max_map_cells as f64 {
+            format!(
+                "{:.0} cells of {} m, more than max_map_cells = {} (coarser cells cover more)",
+                cells, cfg.resolution_m, cfg.max_map_cells
+            )
+        } else {
+            continue;
+        };
+        return Err(SlamError::MapTooLarge {
+            scan: i,
+            timestamp_s: scan.timestamp_s,
+            width_m,
+            height_m,
+            limit,
+        });
     }
     Ok(())
 }

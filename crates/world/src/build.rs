@@ -152,8 +152,10 @@ impl World {
         )
     }
 
-    /// Builds the geometry of a description, checking it for consistency.
+    /// Builds the geometry of a description, checking its numbers against physical bounds
+    /// ([`check_bounds`](crate::check_bounds)) and the whole for consistency.
     pub fn build(desc: &WorldDescription, source_name: &str) -> Result<World, WorldError> {
+        crate::bounds::check_bounds(desc, source_name)?;
         let check = Check { source_name };
         let mut builder = Builder::default();
         let rooms = rooms(desc, &check)?;

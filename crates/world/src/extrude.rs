@@ -5,6 +5,7 @@
 //! world has no doors or furniture; it serves to drive the robot through real building layouts.
 
 use crate::build::{Obstacle, Room, Triangle, World};
+use crate::description::WorldError;
 use crate::surface::{Surface, SurfaceLabel};
 use crate::walls::{newell_normal, orient, quad_triangles};
 use hybridmap_geometry::{Plane, Point3, Polygon2, Vector3};
@@ -24,9 +25,14 @@ pub struct FloorPlan<'a> {
     pub free_threshold: u8,
 }
 
+/// The most solid rectangles a plan may give: each becomes four wall surfaces, eight
+/// triangles and an obstacle (about 1.5 kB), and a furnished office plan gives about two
+/// thousand. More is a noisy image (speckle, dithering) that needs thresholding first.
+pub const MAX_SOLID_RECTANGLES: usize = 100_000;
+
 /// Solid rectangles of a plan in pixel units: `(col0, row0, col1, row1)`, half-open,
-/// rows counted from the bottom.
-fn rectangles(plan: &FloorPlan) -> Vec<(usize, usize, usize, usize)> {
+/// rows counted from the bottom; `None` as soon as there are more than `limit`.
+fn rectangles(plan: &FloorPlan, limit: usize) -> Option<Vec<(usize, usize, usize, usize)>> {
     let solid = |c: usize, r_from_bottom: usize| {
         let r = plan.height - 1 - r_from_bottom;
         plan.pixels
@@ -62,13 +68,65 @@ fn rectangles(plan: &FloorPlan) -> Vec<(usize, usize, usize, usize)> {
         }
         still_open.extend(runs.into_iter().map(|(a, b)| (a, b, r)));
         open = still_open;
+        if done.len() > limit {
+            return None;
+        }
     }
-    done
+    Some(done)
 }
 
-/// Builds the world of a floor plan, `ceiling_z_m` high.
-pub fn world_from_floor_plan(name: &str, plan: &FloorPlan, ceiling_z_m: f64) -> World {
+/// Builds the world of a floor plan, `ceiling_z_m` high. An error when the pixel size or the
+/// ceiling is not a positive number (pixels of at most 100 m, a ceiling of at most 100 m),
+/// the plan is empty, its pixels do not fill it, or the plan gives more than [`MAX_SOLID_RECTANGLES`].
+pub fn world_from_floor_plan(
+    name: &str,
+    plan: &FloorPlan,
+    ceiling_z_m: f64,
+) -> Result<World, WorldError> {
+    let invalid = |what: &str, message: String| WorldError::Invalid {
+        source_name: name.to_string(),
+        what: what.to_string(),
+        message,
+    };
     let res = plan.resolution_m;
+    if !(res > 0.0 && res <= 100.0) {
+        return Err(invalid(
+            "resolution",
+            format!("a pixel must be more than 0 and at most 100 m wide, not {res} m"),
+        ));
+    }
+    if !(ceiling_z_m > 0.0 && ceiling_z_m <= 100.0) {
+        return Err(invalid(
+            "ceiling",
+            format!("the ceiling must be more than 0 and at most 100 m high, not {ceiling_z_m} m"),
+        ));
+    }
+    if plan.width == 0 || plan.height == 0 {
+        return Err(invalid(
+            "pixels",
+            format!("an empty plan of {} x {} pixels", plan.width, plan.height),
+        ));
+    }
+    if plan.width.checked_mul(plan.height) != Some(plan.pixels.len()) {
+        return Err(invalid(
+            "pixels",
+            format!(
+                "{} pixels for a plan of {} x {}",
+                plan.pixels.len(),
+                plan.width,
+                plan.height
+            ),
+        ));
+    }
+    let Some(rectangles) = rectangles(plan, MAX_SOLID_RECTANGLES) else {
+        return Err(invalid(
+            "pixels",
+            format!(
+                "the plan's solid pixels form more than the {MAX_SOLID_RECTANGLES} rectangles a \
+                 world may have: threshold a noisy image into clean walls first"
+            ),
+        ));
+    };
     let (w_m, h_m) = (plan.width as f64 * res, plan.height as f64 * res);
     let mut surfaces: Vec<Surface> = Vec::new();
     let mut triangles = Vec::new();
@@ -112,7 +170,7 @@ pub fn world_from_floor_plan(name: &str, plan: &FloorPlan, ceiling_z_m: f64) -> 
             quad_triangles(c).to_vec(),
         );
     }
-    for (c0, r0, c1, r1) in rectangles(plan) {
+    for (c0, r0, c1, r1) in rectangles {
         let (x0, y0, x1, y1) = (
             c0 as f64 * res,
             r0 as f64 * res,
@@ -145,7 +203,7 @@ pub fn world_from_floor_plan(name: &str, plan: &FloorPlan, ceiling_z_m: f64) -> 
             z_max_m: ceiling_z_m,
         });
     }
-    World {
+    Ok(World {
         name: name.to_string(),
         rooms: vec![Room {
             id: 1,
@@ -167,7 +225,7 @@ pub fn world_from_floor_plan(name: &str, plan: &FloorPlan, ceiling_z_m: f64) -> 
         coverage_spacing_m: Some(5.0),
         floor_z_m: 0.0,
         ceiling_z_m,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -195,14 +253,61 @@ mod tests {
             resolution_m: 0.5,
             free_threshold: 250,
         };
-        let rects = rectangles(&plan);
+        let rects = rectangles(&plan, 100).expect("few rectangles");
         let area: usize = rects
             .iter()
             .map(|(c0, r0, c1, r1)| (c1 - c0) * (r1 - r0))
             .sum();
         assert_eq!(area, px.iter().filter(|&&v| v < 250).count());
-        let world = world_from_floor_plan("test", &plan, 2.5);
+        let world = world_from_floor_plan("test", &plan, 2.5).expect("a world");
         assert_eq!(world.surfaces.len(), 2 + 4 * rects.len());
         assert!(world.room_at(&Point2::new(1.0, 1.0)).is_some());
+    }
+
+    #[test]
+    fn a_speckled_plan_an_absurd_pixel_or_missing_pixels_are_errors() {
+        // A checkerboard: one rectangle per solid pixel.
+        let side = 460;
+        let px: Vec<u8> = (0..side * side)
+            .map(|i| {
+                if (i / side + i % side) % 2 == 0 {
+                    0
+                } else {
+                    255
+                }
+            })
+            .collect();
+        let plan = |resolution_m: f64, pixels: &[u8]| -> Result<World, WorldError> {
+            let plan = FloorPlan {
+                width: side,
+                height: side,
+                pixels,
+                resolution_m,
+                free_threshold: 250,
+            };
+            world_from_floor_plan("speckle", &plan, 2.5)
+        };
+        let e = plan(0.05, &px)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            e.contains("more than the 100000 rectangles") && e.contains("speckle"),
+            "{e}"
+        );
+        let clean = vec![255u8; side * side];
+        assert!(plan(0.05, &clean).is_ok());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e300] {
+            let e = plan(bad, &clean)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains("resolution"), "{bad}: {e}");
+        }
+        let e = plan(0.05, &clean[1..])
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("211599 pixels for a plan of 460 x 460"), "{e}");
     }
 }

@@ -6,6 +6,7 @@
 //! planar surfaces (each with an id, a plane, a polygon and a label) and the triangles that
 //! make them, which the simulator ray casts and the truth files export.
 
+mod bounds;
 mod build;
 mod description;
 mod extrude;
@@ -14,6 +15,7 @@ mod surface;
 mod triangulate;
 mod walls;
 
+pub use bounds::{MAX_COORDINATE_M, MAX_SIZE_M, check_bounds};
 pub use build::{Door, Furniture, Obstacle, Person, Room, Triangle, World};
 pub use description::{
     DoorDescription, FurnitureDescription, FurnitureKind, PersonDescription, RoomDescription,

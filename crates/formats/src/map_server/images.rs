@@ -75,6 +75,22 @@ fn png_grey_rows(path: &Path) -> Result<Option<(usize, usize, Vec<u8>)>, FormatE
     if info.bit_depth != png::BitDepth::Eight || info.interlaced {
         return Ok(None);
     }
+    // Deflate expands at most 1032-fold: a header claiming more pixels than the file could
+    // hold is corrupt, and is refused before anything is sized by it.
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| FormatError::io(path, e))?
+        .len();
+    let raw_len = (width as u64 * channels as u64 + 1) * height as u64;
+    if raw_len > 1032 * file_len + 4096 {
+        return Err(FormatError::invalid(
+            path,
+            Location::None,
+            format!(
+                "cannot decode the image: {width} x {height} pixels cannot come out of a file \
+                 of {file_len} bytes"
+            ),
+        ));
+    }
     let mut row = vec![0u8; width * channels];
     let mut pixels = Vec::with_capacity(width * height);
     for r in 0..height {

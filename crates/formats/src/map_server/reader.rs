@@ -6,6 +6,12 @@ use hybridmap_geometry::Pose2;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The largest cell a map may have, metres.
+const MAX_RESOLUTION_M: f64 = 100.0;
+/// The farthest a map's origin and edges may lie from the frame's origin, metres: about the
+/// Earth's radius, beyond which a coordinate is a corrupt number.
+const MAX_COORDINATE_M: f64 = 1e7;
+
 /// How image values become cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Mode {
@@ -63,21 +69,29 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
         |key: &str| FormatError::invalid(yaml_path, Location::None, format!("missing key `{key}`"));
     let image = yaml.image.ok_or_else(|| missing("image"))?;
     let resolution = yaml.resolution.ok_or_else(|| missing("resolution"))?;
-    if !(resolution > 0.0 && resolution.is_finite()) {
+    if !(resolution > 0.0 && resolution <= MAX_RESOLUTION_M) {
         return Err(bad(
             "resolution",
-            format!("resolution {resolution} is not a positive number"),
+            format!(
+                "resolution {resolution} is not a positive number of metres up to \
+                 {MAX_RESOLUTION_M}"
+            ),
         ));
     }
     let origin = yaml.origin.ok_or_else(|| missing("origin"))?;
     let origin = match origin.as_slice() {
-        [x, y, yaw] if x.is_finite() && y.is_finite() && yaw.is_finite() => {
+        [x, y, yaw]
+            if x.abs() <= MAX_COORDINATE_M && y.abs() <= MAX_COORDINATE_M && yaw.is_finite() =>
+        {
             Pose2::new(*x, *y, *yaw)
         }
         _ => {
             return Err(bad(
                 "origin",
-                format!("origin must be 3 finite numbers [x, y, yaw], found {origin:?}"),
+                format!(
+                    "origin must be [x, y, yaw], finite and x, y within {MAX_COORDINATE_M} m, \
+                     found {origin:?}"
+                ),
             ));
         }
     };
@@ -116,6 +130,16 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
         None => PathBuf::from(&image),
     };
     let (width, height, pixels) = read_grayscale(&image_path)?;
+    let extent_m = width.max(height) as f64 * resolution;
+    if extent_m > MAX_COORDINATE_M {
+        return Err(bad(
+            "resolution",
+            format!(
+                "{width} x {height} cells of {resolution} m span {extent_m} m, more than \
+                 {MAX_COORDINATE_M} m"
+            ),
+        ));
+    }
     let mut cells = vec![-1i8; width * height];
     for row in 0..height {
         let image_row = height - 1 - row;
