@@ -81,8 +81,6 @@ fn line_count(bytes: &[u8]) -> usize {
 struct Input<'a> {
     path: &'a Path,
     bytes: Option<&'a [u8]>,
-    /// Lines past the last an error may name.
-    slack_lines: usize,
 }
 
 impl<'a> Input<'a> {
@@ -90,28 +88,13 @@ impl<'a> Input<'a> {
         Input {
             path,
             bytes: Some(bytes),
-            slack_lines: 0,
-        }
-    }
-
-    /// A map's YAML file: the YAML parser names the line after the last for an error at
-    /// the end of a text without a final newline (a finding: see
-    /// `map_yaml_error_at_the_end_names_a_line_that_exists`).
-    fn yaml(path: &'a Path, bytes: &'a [u8]) -> Self {
-        Input {
-            slack_lines: 1,
-            ..Input::new(path, bytes)
         }
     }
 
     /// A file whose error locations are not in the bytes given (gzip: lines of the
     /// decompressed text).
     fn opaque(path: &'a Path) -> Self {
-        Input {
-            path,
-            bytes: None,
-            slack_lines: 0,
-        }
+        Input { path, bytes: None }
     }
 }
 
@@ -140,7 +123,7 @@ fn check_error_with(
     };
     if let Some(bytes) = input.bytes {
         match e.location() {
-            Location::Line(n) if n == 0 || n > line_count(bytes) + input.slack_lines => {
+            Location::Line(n) if n == 0 || n > line_count(bytes) => {
                 return Err(fail(format!(
                     "line {n} is outside the file's {} lines: {text:?}",
                     line_count(bytes)
@@ -1048,7 +1031,7 @@ proptest! {
                 };
                 check_error_with(
                     &e,
-                    &[Input::yaml(&yaml, &yaml_bytes), Input::opaque(&image)],
+                    &[Input::new(&yaml, &yaml_bytes), Input::opaque(&image)],
                     named,
                 )?;
             }
@@ -1066,7 +1049,7 @@ proptest! {
         if let Err(e) = r {
             let dir_path: PathBuf = dir.path().to_path_buf();
             let text = String::from_utf8_lossy(&bytes).into_owned();
-            check_error_with(&e, &[Input::yaml(&yaml, &bytes)], |p| {
+            check_error_with(&e, &[Input::new(&yaml, &bytes)], |p| {
                 p.starts_with(&dir_path)
                     || p.file_name().is_some_and(|n| text.contains(&*n.to_string_lossy()))
             })?;
@@ -1125,12 +1108,8 @@ proptest! {
 
     /// PNG headers announcing images of any size, up to 2^32 - 1 pixels a side, over a few
     /// bytes of image data: the grey reader must refuse them (or read the few rows there
-    /// are) without reserving memory for the announced size.
-    ///
-    /// Ignored: `read_grayscale` reserves the `width * height` bytes the header announces
-    /// before reading a row (`map_server/images.rs`, `png_grey_rows`), which aborts the
-    /// process when the allocation fails; see `grayscale_png_header_of_2_pow_62_pixels`.
-    #[ignore = "finding: read_grayscale reserves width * height bytes a PNG header announces"]
+    /// are) without reserving memory for the announced size (see
+    /// `grayscale_png_header_of_2_pow_55_pixels`).
     #[test]
     fn grayscale_png_any_size(Bytes(bytes) in png_with_size()) {
         trace("grayscale_png_any_size", &bytes);
@@ -1285,4 +1264,51 @@ fn pcd_count_of_2_pow_31_is_an_error() {
             .starts_with("c.pcd line 1: FIELDS: the fields hold 65537"),
         "{e}"
     );
+}
+
+/// Found by `map_server_mutated`: for an error at the end of a YAML text without a final
+/// newline, `read_map` named the line after the last (`line 3` of a two-line file), as the
+/// YAML parser's mark had moved past the end. Now the last line.
+#[test]
+fn map_yaml_error_at_the_end_names_a_line_that_exists() {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let yaml = dir.path().join("m.yaml");
+    std::fs::write(&yaml, "image: m.png\no").expect("write");
+    let e = map_server::read_map(&yaml).expect_err("bad YAML");
+    assert_eq!(e.location(), Location::Line(2), "{e}");
+}
+
+/// Found by `grayscale_png_any_size` (and by `grayscale_mutated_png` at 2000 cases): a
+/// 67-byte 8-bit grey PNG whose header announces 2^24 x (2^31 - 1) pixels made
+/// `read_grayscale` reserve `width * height` bytes (`Vec::with_capacity` in
+/// `png_grey_rows`) before reading a row: the allocation of 32 PB failed and the process
+/// aborted. (The `png` crate refuses rows over 64 MiB, not images.) Smaller sizes, such as
+/// the 28 x 471036966 pixels (13 GB) the property found, were granted by the kernel's
+/// overcommit without being touched, or aborted under a memory limit. Now an error naming
+/// the file.
+#[test]
+fn grayscale_png_header_of_2_pow_55_pixels() {
+    let mut bytes = map_server::png_bytes(&sample_map()).expect("PNG");
+    bytes[16..20].copy_from_slice(&(1u32 << 24).to_be_bytes());
+    bytes[20..24].copy_from_slice(&0x7fff_ffffu32.to_be_bytes());
+    fix_png_crcs(&mut bytes);
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let path = dir.path().join("huge.png");
+    std::fs::write(&path, &bytes).expect("write");
+    let e = map_server::read_grayscale(&path).expect_err("a few bytes of 2^55 pixels");
+    assert!(e.to_string().contains("huge.png"), "{e}");
+}
+
+/// Found by `pcd_mutated` and `ply_mutated` at 10000 cases: a header that ends the file
+/// without a final newline and announces points made the reader name the line after the
+/// last. Now the `DATA` or `end_header` line.
+#[test]
+fn a_header_that_ends_the_file_names_its_last_line() {
+    let pcd =
+        b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nPOINTS 2\nDATA ascii";
+    let e = pcd::parse_pcd(pcd, Path::new("c.pcd")).expect_err("no data");
+    assert_eq!(e.location(), Location::Line(7), "{e}");
+    let ply = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header";
+    let e = ply::parse_ply(ply, Path::new("c.ply")).expect_err("no body");
+    assert_eq!(e.location(), Location::Line(7), "{e}");
 }

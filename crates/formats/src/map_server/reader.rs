@@ -52,9 +52,12 @@ fn key_line(text: &str, key: &str) -> Location {
 pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
     let text = std::fs::read_to_string(yaml_path).map_err(|e| FormatError::io(yaml_path, e))?;
     let yaml: MapYaml = serde_yaml_ng::from_str(&text).map_err(|e| {
+        // The parser's mark can sit past the end of a text without a final newline: name
+        // the last line then.
+        let last_line = text.lines().count().max(1);
         let location = e
             .location()
-            .map_or(Location::None, |l| Location::Line(l.line()));
+            .map_or(Location::None, |l| Location::Line(l.line().min(last_line)));
         let message = e.to_string();
         let message = message
             .split(" at line ")

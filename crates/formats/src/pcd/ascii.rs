@@ -92,9 +92,15 @@ pub(super) fn read_ascii(
         read += 1;
     }
     if read != n {
+        // No data at all: name the `DATA` line (a file may end without a newline after it).
+        let end_line = if data.is_empty() {
+            header.data_line
+        } else {
+            line_no
+        };
         return Err(FormatError::at_line(
             name,
-            line_no,
+            end_line,
             format!("data ends after {read} of the header's {n} points"),
         ));
     }

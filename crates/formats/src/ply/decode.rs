@@ -47,9 +47,15 @@ pub(super) fn read_ascii(
             // The next non-blank line.
             let text = loop {
                 let Some(raw) = lines.next() else {
+                    // No body at all: name `end_header` (a file may end right after it).
+                    let end_line = if body.is_empty() {
+                        header.body_line
+                    } else {
+                        line_no
+                    };
                     return Err(FormatError::at_line(
                         name,
-                        line_no,
+                        end_line,
                         format!(
                             "file ends after {row} of {} `{}` rows",
                             element.count, element.name

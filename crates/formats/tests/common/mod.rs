@@ -4,7 +4,7 @@
 
 pub mod mutate;
 
-use proptest::test_runner::{Config as ProptestConfig, contextualize_config};
+use proptest::test_runner::{Config as ProptestConfig, RngSeed, contextualize_config};
 use std::path::Path;
 
 /// A proptest configuration of `default_cases` cases, unless the `PROPTEST_CASES`
@@ -20,6 +20,8 @@ pub fn config(default_cases: u32) -> ProptestConfig {
     contextualize_config(ProptestConfig {
         cases: default_cases,
         failure_persistence: None,
+        // Same cases on every run; `PROPTEST_RNG_SEED=<n>` draws others.
+        rng_seed: RngSeed::Fixed(1),
         ..ProptestConfig::default()
     })
 }
