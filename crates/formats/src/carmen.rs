@@ -25,6 +25,12 @@
 //! errors. Range and remission values only need to be numbers: NaN, infinite and negative
 //! ranges are kept (consumers drop them). Blank lines and `#` comments are skipped; bytes
 //! that are not UTF-8 are replaced, never a crash.
+//!
+//! Poses are also screened by physical motion ([`ReadOptions`], `screen.rs`): a message whose
+//! laser or odometry pose moves faster than the [`MotionLimits`](crate::motion_limits) from
+//! the poses around it (a digit lost to a corrupt byte moves the robot thousands of
+//! kilometres) is skipped with a warning naming its line, like a malformed line; a log that
+//! loses more than `max_skipped_share` of its lines so is an error.
 
 mod message;
 mod parse;
