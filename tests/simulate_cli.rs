@@ -253,3 +253,50 @@ fn a_floor_plan_image_is_extruded_and_toured() {
     let index: SweepIndex = read_json(&out.join("sweeps.json")).expect("sweeps.json");
     assert!(index.stops.is_empty());
 }
+
+/// The help names every embedded world, an unknown one is an error listing them, and no
+/// default is printed twice.
+#[test]
+fn help_lists_the_embedded_worlds_and_an_unknown_world_names_them() {
+    let help = hybridmap(&["simulate", "--help"]);
+    let text = String::from_utf8_lossy(&help.stdout).to_string();
+    assert!(
+        text.contains("office") && text.contains("lab_floor"),
+        "{text}"
+    );
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("run");
+    for args in [
+        vec!["simulate", "--world", "nowhere", "--out", s(&out)],
+        vec!["demo", "--world", "nowhere", "--out", s(&out)],
+    ] {
+        let o = hybridmap(&args);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{args:?}: {err}");
+        assert!(
+            err.contains("office") && err.contains("lab_floor"),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    for command in [
+        &["simulate"][..],
+        &["slam"],
+        &["planes"],
+        &["rooms"],
+        &["map"],
+        &["demo"],
+        &["eval", "rooms"],
+        &["eval", "trajectory"],
+        &["eval", "topology"],
+    ] {
+        let mut args = command.to_vec();
+        args.push("--help");
+        let o = hybridmap(&args);
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(o.status.success(), "{args:?}");
+        for line in text.lines() {
+            assert!(line.matches("[default").count() <= 1, "{args:?}: {line}");
+        }
+    }
+}

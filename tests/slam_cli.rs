@@ -304,3 +304,19 @@ fn a_log_wider_than_the_largest_map_is_an_error_naming_the_line() {
     );
     assert!(!out.join("map.pgm").exists());
 }
+
+/// A negative number is the value of the option it follows (clap takes `-1` for a flag by
+/// default), and reaches the option's own check.
+#[test]
+fn a_negative_number_is_an_option_value() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let log = edited_log(tmp.path(), "log.clf", |_| {});
+    let out = tmp.path().join("out");
+    let o = hybridmap(&["slam", s(&log), "--out", s(&out), "--max-speed", "-1"]);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("must be positive") && !err.contains("unexpected argument"),
+        "{err}"
+    );
+}

@@ -6,7 +6,7 @@ use super::simulate::{print_summary, simulate_to};
 use anyhow::Result;
 use hybridmap_pipeline::MapConfig;
 use hybridmap_sim::SimConfig;
-use hybridmap_world::{World, embedded_world};
+use hybridmap_world::{EMBEDDED_WORLDS, World, embedded_world};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -20,7 +20,12 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// The embedded world to tour.
-    #[arg(long, default_value = "office", value_name = "NAME")]
+    #[arg(
+        long,
+        default_value = "office",
+        value_name = "NAME",
+        value_parser = clap::builder::PossibleValuesParser::new(EMBEDDED_WORLDS)
+    )]
     pub world: String,
 }
 

@@ -52,7 +52,7 @@ enum What {
         /// truth's door lines are; found doors are where two rooms touch.
         #[arg(long, value_name = "MAP.png")]
         map: Option<PathBuf>,
-        /// Cell size, metres, for the door matching distance [default: 0.05].
+        /// Cell size, metres, for the door matching distance.
         #[arg(long, value_name = "M", default_value_t = 0.05)]
         resolution: f64,
         /// A found door matches a true one within this distance, metres.

@@ -10,6 +10,24 @@ pub mod rooms;
 pub mod simulate;
 pub mod slam;
 
+/// The command line with negative numbers accepted as the value of every option that takes
+/// one: coordinates, offsets and angles are often negative, and clap takes `-1` for a flag
+/// by default. A comma-separated list (`--sensor -1,2,1`) takes any value starting with a
+/// hyphen, which its parser then checks.
+pub fn accepting_negative_numbers(command: clap::Command) -> clap::Command {
+    command
+        .mut_args(|arg| {
+            if !arg.get_action().takes_values() {
+                arg
+            } else if arg.get_value_delimiter().is_some() {
+                arg.allow_hyphen_values(true)
+            } else {
+                arg.allow_negative_numbers(true)
+            }
+        })
+        .mut_subcommands(accepting_negative_numbers)
+}
+
 /// A settings file (TOML whose fields are those of `T`; missing ones keep their defaults),
 /// or the defaults when no file is given.
 pub fn read_config<T: serde::Serialize + serde::de::DeserializeOwned + Default>(

@@ -11,13 +11,13 @@ use std::time::Instant;
 /// Options of `hybridmap simulate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The world: the name of an embedded world (`office`), a world file (`.toml`), or a floor
+    /// The world: the name of an embedded world (`office`, `lab_floor`), a world file (`.toml`), or a floor
     /// plan to extrude into walls: a ROS map (`.yaml`) or an image (`.png`, `.pgm`; pixels of
     /// at least 250 are free, all others solid).
     #[arg(
         long,
         default_value = "office",
-        value_name = "office|FILE.toml|MAP.yaml|PLAN.png"
+        value_name = "office|lab_floor|FILE.toml|MAP.yaml|PLAN.png"
     )]
     pub world: String,
     /// Pixel size of a floor-plan image given as the world, metres.

@@ -1,6 +1,6 @@
 //! Loads every file of the reference data in `../shared/data` (beside the workspace root)
 //! and checks what is known about it; then checks that truncated and garbled copies give a
-//! clean error naming the file. Each test passes with a note when the folder is absent.
+//! clean error naming the file. Each test skips, and says so in the test output, when the folder is absent.
 
 use hybridmap_formats::carmen::{self, LaserKind, ParseMode};
 use hybridmap_formats::map_server::{self, OccupancyMap};
@@ -16,7 +16,7 @@ fn data_dir(sub: &str) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("note: {} is absent; skipping this test", dir.display());
+        say_skipped(&dir);
         None
     }
 }
@@ -495,4 +495,19 @@ fn a_laser_pose_without_its_decimal_point_is_one_skipped_line() -> TestResult {
         "{e}"
     );
     Ok(())
+}
+
+/// Says that the running test skips, where the test output shows it: `eprintln!` is captured
+/// for a passing test, a write to the process's stderr is not.
+fn say_skipped(absent: &Path) {
+    use std::io::Write;
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a test")
+        .to_string();
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: {} is absent",
+        absent.display()
+    );
 }

@@ -1,18 +1,18 @@
 //! Plane extraction on the real clouds of `../shared/data/clouds` (beside the workspace
-//! root). Each test passes with a note when the folder is absent.
+//! root). Each test skips, and says so in the test output, when the folder is absent.
 
 use hybridmap_formats::{PointCloud, read_cloud};
 use hybridmap_geometry::{Point3, Vector3};
 use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn cloud(name: &str) -> Option<PointCloud> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/data/clouds")
         .join(name);
     if !path.is_file() {
-        eprintln!("note: {} is absent; skipping this test", path.display());
+        say_skipped(&path);
         return None;
     }
     Some(read_cloud(&path).expect("the reference cloud reads"))
@@ -145,5 +145,20 @@ fn the_real_office_gives_its_walls_and_the_desk_top() {
             .iter()
             .all(|p| !matches!(p.label, PlaneLabel::Floor | PlaneLabel::Ceiling)),
         "no floor or ceiling in this scan"
+    );
+}
+
+/// Says that the running test skips, where the test output shows it: `eprintln!` is captured
+/// for a passing test, a write to the process's stderr is not.
+fn say_skipped(absent: &Path) {
+    use std::io::Write;
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a test")
+        .to_string();
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: {} is absent",
+        absent.display()
     );
 }
