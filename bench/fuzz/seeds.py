@@ -8,7 +8,7 @@ The seeds directory, once written:
   map/map.yaml, map/map.pgm `slam` of the small run (map_server; P5), map/map_p2.pgm (P2)
   plan_*.png                the same map as PNGs: grey 8/16-bit, RGB, RGBA, palette
   est.tum, truth.tum        `slam`'s trajectory of the small run and the run's truth
-  office.toml, small.toml   world files; simcfg.toml, mapcfg.toml the settings the cases use
+  office.toml, small.toml   world files; simcfg.toml (the seeds' runs), worldcfg.toml and mapcfg.toml (the cases)
 """
 
 import gzip
@@ -21,8 +21,12 @@ from formats import PCD_STRUCT, lzf_compress, pcd_split, png_file, read_pgm
 
 # Few 3D points per stop: simulate and planes stay fast.
 SIMCFG = "[rotating]\nsweeps = 1\npan_steps = 60\nfan_beams = 101\n"
-# Fewer particles: `map` on the small run in half a second.
-MAPCFG = "[slam]\nparticles = 8\n"
+# Planar scans at 2 Hz of 61 beams too: a world case (a tour of the office) in 0.3 s
+# instead of 2 s. The seeds' own runs keep the full planar scanner.
+WORLDCFG = SIMCFG + "[planar]\nbeams = 61\nrate_hz = 2.0\n"
+# Two particles and no pose graph: `map` on the small run in 0.2 s (its log is not what
+# the sweeps.json and config.json cases mutate).
+MAPCFG = "[slam]\nparticles = 2\n[slam.graph]\nenabled = false\n"
 SMALL_WORLD = """\
 # Two rooms joined by a door, one scan stop each: a short tour for `map`.
 name = "small"
@@ -175,6 +179,7 @@ def make_seeds(binary, seeds, repo):
     os.makedirs(seeds)
     p = lambda *a: os.path.join(seeds, *a)
     _write(p("simcfg.toml"), SIMCFG)
+    _write(p("worldcfg.toml"), WORLDCFG)
     _write(p("mapcfg.toml"), MAPCFG)
     _write(p("small.toml"), SMALL_WORLD)
     shutil.copy(os.path.join(repo, "crates/world/worlds/office.toml"), p("office.toml"))
