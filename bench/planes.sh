@@ -47,16 +47,16 @@ median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a
 time_planes() {
   local name=$1
   shift
-  last_run=("$bin" planes "$@" --out "$work/$name")
+  last_run=("$bin" planes "$@" --out "$work/$name" --force)
   local walls=()
   for _ in $(seq 1 "$runs"); do
     local t0=$EPOCHREALTIME
-    "$bin" planes "$@" --out "$work/$name" >"$work/$name.log"
+    "$bin" planes "$@" --out "$work/$name" --force >"$work/$name.log"
     local t1=$EPOCHREALTIME
     walls+=("$(awk -v a="$t1" -v b="$t0" 'BEGIN {print a - b}')")
   done
   wall=$(printf '%s\n' "${walls[@]}" | median)
-  /usr/bin/time -f %M -o "$work/mem" "$bin" planes "$@" --out "$work/$name" >"$work/$name.log"
+  /usr/bin/time -f %M -o "$work/mem" "$bin" planes "$@" --out "$work/$name" --force >"$work/$name.log"
   peak=$(($(cat "$work/mem") / 1024))
 }
 
@@ -64,7 +64,7 @@ time_planes() {
 accuracy() {
   local index=$1
   shift
-  "$bin" planes "$index" "$@" --out "$work/eval" --evaluate >/dev/null
+  "$bin" planes "$index" "$@" --out "$work/eval" --force --evaluate >/dev/null
   python3 - "$work/eval/evaluation.json" <<'EOF'
 import json, sys
 e = json.load(open(sys.argv[1]))
@@ -130,7 +130,7 @@ pooled() {
   local run=$1 stops
   stops=$(python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['stops']))" "$run/truth/sweeps.json")
   for s in $(seq 0 $((stops - 1))); do
-    "$bin" planes "$run/truth/sweeps.json" --stops "$s" --out "$work/pool$s" --evaluate >/dev/null
+    "$bin" planes "$run/truth/sweeps.json" --stops "$s" --out "$work/pool$s" --force --evaluate >/dev/null
   done
   python3 - "$work" "$stops" <<'EOF'
 import json, sys

@@ -39,7 +39,7 @@ for kind in plain furnished; do
     walls=() segs=()
     for _ in $(seq 1 "$runs"); do
       t0=$EPOCHREALTIME
-      "$bin" rooms "$input" --out "$out" ${ROOMS_CONFIG:+--config "$ROOMS_CONFIG"} >"$out.log"
+      "$bin" rooms "$input" --out "$out" --force ${ROOMS_CONFIG:+--config "$ROOMS_CONFIG"} >"$out.log"
       t1=$EPOCHREALTIME
       walls+=("$(echo "($t1 - $t0) * 1000" | bc -l)")
       segs+=("$(awk '/^time/ {print $(NF-1)}' "$out.log")")

@@ -53,7 +53,7 @@ for name in $logs; do
   reps=1; [ "$name" = office ] && reps=$runs
   walls=(); rss=0
   for i in $(seq 1 "$reps"); do
-    /usr/bin/time -f '%e %M' -o "$work/t" "$bin" slam "$log" --out "$work/hm_$name" --resolution "${RES[$name]}" "${extra[@]}" >"$work/out" 2>/dev/null
+    /usr/bin/time -f '%e %M' -o "$work/t" "$bin" slam "$log" --out "$work/hm_$name" --force --resolution "${RES[$name]}" "${extra[@]}" >"$work/out" 2>/dev/null
     read -r w r <"$work/t"; walls+=("$w"); rss=$r
   done
   wall=$(printf '%s\n' "${walls[@]}" | median)
@@ -73,7 +73,7 @@ for name in $logs; do
 done
 # The memory target: 100 particles on the largest log.
 if [ -f "${LOG[freiburg-079]}" ] && [[ " $logs " == *" freiburg-079 "* ]]; then
-  /usr/bin/time -f '%e %M' -o "$work/t" "$bin" slam "${LOG[freiburg-079]}" --out "$work/hm100" --resolution 0.05 --particles 100 >"$work/out" 2>/dev/null
+  /usr/bin/time -f '%e %M' -o "$work/t" "$bin" slam "${LOG[freiburg-079]}" --out "$work/hm100" --force --resolution 0.05 --particles 100 >"$work/out" 2>/dev/null
   read -r w r <"$work/t"
   read -r a rot < <(ate "$work/hm100/trajectory.tum" "${TRUTH[freiburg-079]}")
   row freiburg-079 hybridmap 100 0.05 "$a" "$rot" "$(echo "4791 / $w" | bc -l)" "$w" "$((r / 1024))"

@@ -93,8 +93,8 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     Ok(())
 }
 
-/// Writes every output into `out` (which must not exist unless `replace`), atomically as a
-/// whole: into `OUT.partial-PID` first, renamed when complete.
+/// Writes every output into `out` (which must not exist unless `replace`), as a whole
+/// ([`crate::out_dir::write_whole`]).
 pub fn write_outputs(
     out: &Path,
     replace: bool,
@@ -102,36 +102,11 @@ pub fn write_outputs(
     evaluation: Option<&MapEvaluation>,
     report_html: &str,
 ) -> Result<()> {
-    if out.exists() && !replace {
-        anyhow::bail!(
-            "{} exists; choose another --out or pass --force to replace it",
-            out.display()
-        );
-    }
-    let name = out
-        .file_name()
-        .with_context(|| format!("{}: not a directory name", out.display()))?;
-    let mut staging_name = name.to_os_string();
-    staging_name.push(format!(".partial-{}", std::process::id()));
-    let staging = out.with_file_name(staging_name);
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging)
-            .with_context(|| format!("cannot remove {}", staging.display()))?;
-    }
-    std::fs::create_dir_all(staging.join("planes"))
-        .with_context(|| format!("cannot create {}", staging.display()))?;
-    let written = write_all(&staging, run, evaluation, report_html).and_then(|()| {
-        if out.exists() {
-            std::fs::remove_dir_all(out)
-                .with_context(|| format!("cannot replace {}", out.display()))?;
-        }
-        std::fs::rename(&staging, out)
-            .with_context(|| format!("cannot move the outputs to {}", out.display()))
-    });
-    if written.is_err() {
-        let _ = std::fs::remove_dir_all(&staging);
-    }
-    written
+    crate::out_dir::write_whole(out, replace, |staging| {
+        std::fs::create_dir_all(staging.join("planes"))
+            .with_context(|| format!("cannot create {}", staging.display()))?;
+        write_all(staging, run, evaluation, report_html)
+    })
 }
 
 fn write_all(

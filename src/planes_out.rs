@@ -1,5 +1,6 @@
 //! What `hybridmap planes` writes: `planes.json`, `segmented.pcd`, `planes.ply` and
-//! `outline.svg`, into a staging directory that is moved into place only when complete.
+//! `outline.svg` (and `evaluation.json` when scored), into a staging folder that is moved
+//! into place only when complete.
 //!
 //! ```text
 //! OUT/
@@ -18,9 +19,8 @@ use hybridmap_formats::{
 };
 use hybridmap_planes::{PlaneMap, ScanSet};
 use hybridmap_render::{label_colour, outline_svg};
-use rayon::prelude::*;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The names of the files written, in the order they are written.
 pub const OUTPUT_FILES: [&str; 4] = ["planes.json", "segmented.pcd", "planes.ply", "outline.svg"];
@@ -31,14 +31,9 @@ pub enum PlanesOutError {
     /// A file could not be written.
     #[error(transparent)]
     Format(#[from] FormatError),
-    /// A directory operation failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The path.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
+    /// The output folder exists, or could not be placed.
+    #[error(transparent)]
+    OutDir(#[from] crate::out_dir::OutDirError),
 }
 
 /// `planes.json`.
@@ -173,30 +168,26 @@ impl PlanesJson {
     }
 }
 
-/// Writes every output file of `map` for the scans `set` into `out`, atomically: the files
-/// go to a staging directory beside `out`'s files and are moved into `out` only when all of
-/// them are written; on failure nothing is left behind.
-pub fn write_outputs(out: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| PlanesOutError::Io { path, source }
-    };
-    std::fs::create_dir_all(out).map_err(io(out))?;
-    let staging = out.join(format!(".planes.partial-{}", std::process::id()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
-    }
-    std::fs::create_dir(&staging).map_err(io(&staging))?;
-    let written = write_all(&staging, set, map).and_then(|()| {
-        // Side by side: a rename replacing a previous output frees its blocks, about a
-        // millisecond for a cloud's file.
-        OUTPUT_FILES.par_iter().try_for_each(|name| {
-            let (from, to) = (staging.join(name), out.join(name));
-            std::fs::rename(&from, &to).map_err(io(&to))
-        })
-    });
-    let _ = std::fs::remove_dir_all(&staging);
-    written
+/// Writes every output file of `map` for the scans `set`, and `evaluation.json` when an
+/// evaluation is given, into the folder `out` (which must not exist unless `replace`) as a
+/// whole ([`crate::out_dir::write_whole`]): on failure nothing is left behind.
+pub fn write_outputs(
+    out: &Path,
+    replace: bool,
+    set: &ScanSet,
+    map: &PlaneMap,
+    evaluation: Option<&impl Serialize>,
+) -> Result<(), PlanesOutError> {
+    crate::out_dir::write_whole(out, replace, |dir| {
+        write_all(dir, set, map)?;
+        if let Some(e) = evaluation {
+            write_atomically(&dir.join("evaluation.json"), |w| {
+                serde_json::to_writer_pretty(&mut *w, e).map_err(std::io::Error::other)?;
+                w.write_all(b"\n")
+            })?;
+        }
+        Ok(())
+    })
 }
 
 fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {

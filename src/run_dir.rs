@@ -34,9 +34,9 @@ use std::path::{Path, PathBuf};
 /// Why a run directory could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum RunDirError {
-    /// The target exists and replacing it was not asked for.
-    #[error("{0} already exists (pass --force to replace it)")]
-    Exists(PathBuf),
+    /// The output folder exists and replacing it was not asked for, or could not be placed.
+    #[error(transparent)]
+    OutDir(#[from] crate::out_dir::OutDirError),
     /// A file could not be written or read in its format.
     #[error(transparent)]
     Format(#[from] FormatError),

@@ -6,7 +6,9 @@ use hybridmap_eval::topology_truth::{found, rectangle_polygon};
 use hybridmap_eval::{FoundDoor, FoundRoom};
 use hybridmap_formats::FormatError;
 use hybridmap_formats::label_image::label_png;
-use hybridmap_formats::map_server::{OccupancyMap, read_grayscale, read_map};
+use hybridmap_formats::map_server::{
+    MAX_RESOLUTION_M, MIN_RESOLUTION_M, OccupancyMap, read_grayscale, read_map,
+};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_geometry::Point2;
 use hybridmap_topology::graph::TopologicalMap;
@@ -23,10 +25,10 @@ pub fn read_input_map(path: &Path, resolution_m: Option<f64>) -> Result<Occupanc
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
     if let Some(r) = resolution_m
-        && !(r.is_finite() && r > 0.0)
+        && !(MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&r)
     {
         anyhow::bail!(
-            "{}: resolution {r} is not a positive length",
+            "{}: resolution {r} is not a cell size from {MIN_RESOLUTION_M} to {MAX_RESOLUTION_M} m",
             path.display()
         );
     }

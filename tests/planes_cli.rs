@@ -190,7 +190,15 @@ fn the_sensor_is_given_as_x_y_z_and_anything_else_is_an_error() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // A first coordinate below zero is a value, not a flag.
-    let o = hybridmap(&["planes", s(&cloud), "--sensor", "-1,2,1", "--out", s(&out)]);
+    let o = hybridmap(&[
+        "planes",
+        s(&cloud),
+        "--sensor",
+        "-1,2,1",
+        "--out",
+        s(&out),
+        "--force",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     for bad in ["1,2", "1,2,3,4", "1,x,3", "-1,-2", "--out"] {
         let o = hybridmap(&["planes", s(&cloud), "--sensor", bad, "--out", s(&out)]);

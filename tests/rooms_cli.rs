@@ -155,7 +155,7 @@ fn write_pgm(path: &Path, pixels: &[u8]) {
 
 /// Runs `hybridmap rooms MAP --out OUT EXTRA...`, which must succeed.
 fn rooms(map: &Path, out: &Path, extra: &[&str]) {
-    let mut args = vec!["rooms", s(map), "--out", s(out)];
+    let mut args = vec!["rooms", s(map), "--out", s(out), "--force"];
     args.extend_from_slice(extra);
     let o = hybridmap(&args);
     let err = stderr(&o);
@@ -666,7 +666,7 @@ fn a_bad_resolution_override_of_a_yaml_fails_before_writing() {
         "image: plan.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n",
     )
     .expect("write yaml");
-    for bad in ["0", "-0.05", "NaN", "inf"] {
+    for bad in ["0", "-0.05", "NaN", "inf", "1e-25"] {
         let out = empty_out(tmp.path(), &format!("out_{bad}"));
         let o = hybridmap(&[
             "rooms",
@@ -683,4 +683,29 @@ fn a_bad_resolution_override_of_a_yaml_fails_before_writing() {
     let out = empty_out(tmp.path(), "out_png");
     let o = hybridmap(&["rooms", s(&png), "--out", s(&out), "--resolution=0"]);
     assert_fails_cleanly(&o, "plan.png", &out);
+}
+
+/// Found by `bench/fuzz.sh` (mapserver_yaml, 21 of 10,000 cases): a YAML resolution of
+/// 1e-25 m (a number token mutated) passed the reader's positive check, and the wall search
+/// of the room segmentation sized a buffer by its line tolerance in cells, 10^23 of them:
+/// `capacity overflow`. Cells under a millimetre are now refused where the map is read.
+#[test]
+fn a_map_of_cells_finer_than_a_millimetre_is_refused() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let plan = Plan::new();
+    write_pgm(&tmp.path().join("plan.pgm"), &plan.pixels);
+    let yaml = tmp.path().join("plan.yaml");
+    std::fs::write(
+        &yaml,
+        "image: plan.pgm\nresolution: 0.0000000000000000000000001\norigin: [0, 0.07, 0]\n",
+    )
+    .expect("write yaml");
+    let out = empty_out(tmp.path(), "out");
+    let o = hybridmap(&["rooms", s(&yaml), "--out", s(&out)]);
+    assert_fails_cleanly(&o, "plan.yaml line 2", &out);
+    assert!(
+        stderr(&o).contains("not a cell size from 0.001 to 100 m"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -164,7 +164,7 @@ fn an_existing_run_is_kept_unless_forced() {
     let args = ["simulate", "--world", s(&world), "--out", s(&run)];
     let o = hybridmap(&args);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("already exists"));
+    assert!(stderr(&o).contains("exists; choose another --out or pass --force"));
     let o = hybridmap(&[&args[..], &["--force"]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
 }

@@ -22,7 +22,7 @@ pub struct Args {
     /// Output folder (see README: maps, trajectory, planes, topology, report.html).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Replace `--out` if it exists.
+    /// Replace the output folder if it exists.
     #[arg(long)]
     pub force: bool,
     /// Seed of every random draw (SLAM, RANSAC) [default: 1].
@@ -44,12 +44,7 @@ pub fn map_run(
     read: &ReadOptions,
     cfg: &MapConfig,
 ) -> Result<(HybridRun, Option<MapEvaluation>)> {
-    if out.exists() && !replace {
-        anyhow::bail!(
-            "{} exists; choose another --out or pass --force to replace it",
-            out.display()
-        );
-    }
+    hybridmap::out_dir::check_replaceable(out, replace)?;
     let t = Instant::now();
     let loaded = run_dir::load(run, read)?;
     let load_s = t.elapsed().as_secs_f64();

@@ -1,11 +1,11 @@
 //! `hybridmap planes`: planes from 3D scans, classified, and the room outline.
 
 use anyhow::{Context, Result};
+use hybridmap::out_dir::check_replaceable;
 use hybridmap::planes_out::{OUTPUT_FILES, write_outputs};
 use hybridmap::run_dir::load_stop_truth;
 use hybridmap::scan_input::{InputOptions, is_index, load_scans};
 use hybridmap_eval::plane_map::{Evaluation, evaluate};
-use hybridmap_formats::write_atomically;
 use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -48,6 +48,9 @@ pub struct Args {
     /// Print the time each step of the extraction took.
     #[arg(long)]
     pub timings: bool,
+    /// Replace the output folder if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The plane settings from the options.
@@ -72,6 +75,7 @@ pub fn run(args: &Args) -> Result<()> {
             Some(v) => anyhow::bail!("--sensor takes three numbers, x,y,z, not {}", v.len()),
         },
     };
+    check_replaceable(&args.out, args.force)?;
     let (set, loaded) = load_scans(&args.inputs, &options)?;
     let load_s = started.elapsed().as_secs_f64();
 
@@ -94,14 +98,7 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         None
     };
-    write_outputs(&args.out, &set, &map)?;
-    if let Some(e) = &evaluation {
-        let path = args.out.join("evaluation.json");
-        write_atomically(&path, |w| {
-            serde_json::to_writer_pretty(&mut *w, e).map_err(std::io::Error::other)?;
-            w.write_all(b"\n")
-        })?;
-    }
+    write_outputs(&args.out, args.force, &set, &map, evaluation.as_ref())?;
     let write_s = t.elapsed().as_secs_f64();
 
     print_summary(loaded.len(), &set, &map, evaluation.as_ref());

@@ -1,6 +1,7 @@
 //! `hybridmap rooms`: room segmentation of an occupancy map into the topological graph.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use hybridmap::out_dir::{check_replaceable, write_whole};
 use hybridmap::topology_out::{read_input_map, rooms_png, topology_json, write_text};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_pipeline::occupancy::free_space_of;
@@ -26,11 +27,15 @@ pub struct Args {
     /// Segmentation settings (TOML with the fields of `hybridmap_topology::graph::TopologyConfig`).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// Replace the output folder if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `hybridmap rooms`.
 pub fn run(args: &Args) -> Result<()> {
     let cfg: TopologyConfig = super::read_config(args.config.as_deref())?;
+    check_replaceable(&args.out, args.force)?;
     let started = Instant::now();
     let map = read_input_map(&args.map, args.resolution)?;
     let read_s = started.elapsed().as_secs_f64();
@@ -54,28 +59,29 @@ pub fn run(args: &Args) -> Result<()> {
     );
     let seconds = started.elapsed().as_secs_f64();
 
-    // Everything that can fail before the first file is written; each file is atomic.
+    // Everything that can fail before the first file is written; the folder is written whole.
     // (The two texts and then the three files are made side by side.)
     let (json, svg) = rayon::join(
         || serde_json::to_string_pretty(&topology_json(&map, &topo, None)),
         || topology_svg_over(&map, &image?, &topo),
     );
     let (json, svg) = (json? + "\n", svg?);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
     let png = png?;
-    let (png, (json, svg)) = rayon::join(
-        || write_bytes_atomically(&rooms_path, &png),
-        || {
-            rayon::join(
-                || write_text(&args.out.join("topology.json"), &json),
-                || write_text(&args.out.join("topology.svg"), &svg),
-            )
-        },
-    );
-    png?;
-    json?;
-    svg?;
+    write_whole(&args.out, args.force, |dir| -> Result<()> {
+        let (png, (json, svg)) = rayon::join(
+            || write_bytes_atomically(&dir.join("rooms.png"), &png),
+            || {
+                rayon::join(
+                    || write_text(&dir.join("topology.json"), &json),
+                    || write_text(&dir.join("topology.svg"), &svg),
+                )
+            },
+        );
+        png?;
+        json?;
+        svg?;
+        Ok(())
+    })?;
     println!(
         "map          {} x {} cells of {} m",
         map.width, map.height, map.resolution_m

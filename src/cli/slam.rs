@@ -2,7 +2,8 @@
 
 use super::input::InputArgs;
 use super::progress::Bars;
-use anyhow::{Context, Result};
+use anyhow::Result;
+use hybridmap::out_dir::{check_replaceable, write_whole};
 use hybridmap_formats::carmen::{ReadOptions, read_log};
 use hybridmap_formats::map_server::{write_map, write_png};
 use hybridmap_formats::tum::{StampedPose, write_tum};
@@ -38,16 +39,21 @@ pub struct Args {
     /// Bounds on what the log may hold.
     #[command(flatten)]
     pub input: InputArgs,
+    /// Replace the output folder if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
-/// Runs SLAM on a log file and writes its outputs into `out`; returns the result and the
-/// seconds the filter took.
+/// Runs SLAM on a log file and writes its outputs into the folder `out` (which must not
+/// exist unless `replace`); returns the result and the seconds the filter took.
 pub fn slam_log(
     log_path: &Path,
     read: &ReadOptions,
     cfg: &SlamConfig,
     out: &Path,
+    replace: bool,
 ) -> Result<(SlamResult, f64)> {
+    check_replaceable(out, replace)?;
     let log = read_log(log_path, *read)?;
     for w in &log.warnings {
         eprintln!("warning: skipped {w}");
@@ -72,16 +78,18 @@ pub fn slam_log(
     let seconds = started.elapsed().as_secs_f64();
     bars.finish();
 
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let map = occupancy_map(&result.map, cfg.occupied_ratio);
-    write_map(&out.join("map.yaml"), &map)?;
-    write_png(&out.join("map.png"), &map)?;
     let poses: Vec<StampedPose> = result
         .trajectory
         .iter()
         .map(|(t, p)| StampedPose::from_planar(*t, *p))
         .collect();
-    write_tum(&out.join("trajectory.tum"), &poses)?;
+    write_whole(out, replace, |dir| -> Result<()> {
+        write_map(&dir.join("map.yaml"), &map)?;
+        write_png(&dir.join("map.png"), &map)?;
+        write_tum(&dir.join("trajectory.tum"), &poses)?;
+        Ok(())
+    })?;
     Ok((result, seconds))
 }
 
@@ -94,7 +102,13 @@ pub fn run(args: &Args) -> Result<()> {
         seed: args.seed.unwrap_or(base.seed),
         ..base
     };
-    let (result, seconds) = slam_log(&args.log, &args.input.read_options(), &cfg, &args.out)?;
+    let (result, seconds) = slam_log(
+        &args.log,
+        &args.input.read_options(),
+        &cfg,
+        &args.out,
+        args.force,
+    )?;
     let s = &result.stats;
     println!(
         "scans        {} ({} filter updates, {} resamplings)",

@@ -104,35 +104,7 @@ pub fn write_run(
     out: &Path,
     force: bool,
 ) -> Result<RunSummary, RunDirError> {
-    if out.exists() && !force {
-        return Err(RunDirError::Exists(out.to_path_buf()));
-    }
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(io_err(parent))?;
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "run".into());
-    let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(io_err(&staging))?;
-    }
-    if let Err(e) = write_contents(run, world, &staging) {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(e);
-    }
-    if out.exists() {
-        let remove = if out.is_dir() {
-            std::fs::remove_dir_all(out)
-        } else {
-            std::fs::remove_file(out)
-        };
-        remove.map_err(io_err(out))?;
-    }
-    std::fs::rename(&staging, out).map_err(io_err(out))?;
+    crate::out_dir::write_whole(out, force, |staging| write_contents(run, world, staging))?;
     let points_per_stop = run.stops.iter().map(|s| s.points.len()).collect();
     Ok(RunSummary {
         dir: out.to_path_buf(),

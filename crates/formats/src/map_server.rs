@@ -25,7 +25,7 @@ mod writer;
 use hybridmap_geometry::{Point2, Pose2};
 
 pub use images::read_grayscale;
-pub use reader::read_map;
+pub use reader::{MAX_RESOLUTION_M, MIN_RESOLUTION_M, read_map};
 pub use writer::{png_bytes, write_map, write_png};
 
 /// An occupied cell of an [`OccupancyMap`] (`nav_msgs/OccupancyGrid`'s certain obstacle).

@@ -348,7 +348,11 @@ impl Grid {
 #[inline]
 fn floor_i32(v: f64) -> i32 {
     let t = v as i32;
-    if (t as f64) > v { t - 1 } else { t }
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
 }
 
 /// One more visit; counts are halved together when they would overflow, keeping the ratio.

@@ -75,24 +75,23 @@ fn rectangles(plan: &FloorPlan, limit: usize) -> Option<Vec<(usize, usize, usize
     Some(done)
 }
 
-/// Builds the world of a floor plan, `ceiling_z_m` high. An error when the pixel size or the
-/// ceiling is not a positive number (pixels of at most 100 m, a ceiling of at most 100 m),
-/// the plan is empty, its pixels do not fill it, or the plan gives more than [`MAX_SOLID_RECTANGLES`].
-pub fn world_from_floor_plan(
+/// The solid rectangles of a plan once its pixel size, its ceiling and its pixels are
+/// checked (see [`world_from_floor_plan`]).
+fn checked_rectangles(
     name: &str,
     plan: &FloorPlan,
     ceiling_z_m: f64,
-) -> Result<World, WorldError> {
+) -> Result<Vec<(usize, usize, usize, usize)>, WorldError> {
     let invalid = |what: &str, message: String| WorldError::Invalid {
         source_name: name.to_string(),
         what: what.to_string(),
         message,
     };
     let res = plan.resolution_m;
-    if !(res > 0.0 && res <= 100.0) {
+    if !(0.001..=100.0).contains(&res) {
         return Err(invalid(
             "resolution",
-            format!("a pixel must be more than 0 and at most 100 m wide, not {res} m"),
+            format!("a pixel must be from 1 mm to 100 m wide, not {res} m"),
         ));
     }
     if !(ceiling_z_m > 0.0 && ceiling_z_m <= 100.0) {
@@ -118,15 +117,27 @@ pub fn world_from_floor_plan(
             ),
         ));
     }
-    let Some(rectangles) = rectangles(plan, MAX_SOLID_RECTANGLES) else {
-        return Err(invalid(
+    rectangles(plan, MAX_SOLID_RECTANGLES).ok_or_else(|| {
+        invalid(
             "pixels",
             format!(
                 "the plan's solid pixels form more than the {MAX_SOLID_RECTANGLES} rectangles a \
                  world may have: threshold a noisy image into clean walls first"
             ),
-        ));
-    };
+        )
+    })
+}
+
+/// Builds the world of a floor plan, `ceiling_z_m` high. An error when the pixel size is not
+/// from 1 mm to 100 m, the ceiling not a positive height of at most 100 m, the plan is empty,
+/// its pixels do not fill it, or the plan gives more than [`MAX_SOLID_RECTANGLES`].
+pub fn world_from_floor_plan(
+    name: &str,
+    plan: &FloorPlan,
+    ceiling_z_m: f64,
+) -> Result<World, WorldError> {
+    let rectangles = checked_rectangles(name, plan, ceiling_z_m)?;
+    let res = plan.resolution_m;
     let (w_m, h_m) = (plan.width as f64 * res, plan.height as f64 * res);
     let mut surfaces: Vec<Surface> = Vec::new();
     let mut triangles = Vec::new();

@@ -6,8 +6,12 @@ use hybridmap_geometry::Pose2;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The smallest cell a map may have, metres: a millimetre. Finer cells are a corrupt number
+/// (`0.05` that lost its decimal point the other way), and every length the map's users
+/// count in cells (a door's width, a wall's tolerance) would overflow.
+pub const MIN_RESOLUTION_M: f64 = 1e-3;
 /// The largest cell a map may have, metres.
-const MAX_RESOLUTION_M: f64 = 100.0;
+pub const MAX_RESOLUTION_M: f64 = 100.0;
 /// The farthest a map's origin and edges may lie from the frame's origin, metres: about the
 /// Earth's radius, beyond which a coordinate is a corrupt number.
 const MAX_COORDINATE_M: f64 = 1e7;
@@ -51,33 +55,19 @@ fn key_line(text: &str, key: &str) -> Location {
 /// ignored. The image may be a PGM (P5 or P2) or PNG of any bit depth or colour type.
 pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
     let text = std::fs::read_to_string(yaml_path).map_err(|e| FormatError::io(yaml_path, e))?;
-    let yaml: MapYaml = serde_yaml_ng::from_str(&text).map_err(|e| {
-        // The parser's mark can sit past the end of a text without a final newline: name
-        // the last line then.
-        let last_line = text.lines().count().max(1);
-        let location = e
-            .location()
-            .map_or(Location::None, |l| Location::Line(l.line().min(last_line)));
-        let message = e.to_string();
-        let message = message
-            .split(" at line ")
-            .next()
-            .unwrap_or_default()
-            .to_string();
-        FormatError::invalid(yaml_path, location, format!("YAML: {message}"))
-    })?;
+    let yaml = parse_yaml(yaml_path, &text)?;
     let bad =
         |key: &str, message: String| FormatError::invalid(yaml_path, key_line(&text, key), message);
     let missing =
         |key: &str| FormatError::invalid(yaml_path, Location::None, format!("missing key `{key}`"));
     let image = yaml.image.ok_or_else(|| missing("image"))?;
     let resolution = yaml.resolution.ok_or_else(|| missing("resolution"))?;
-    if !(resolution > 0.0 && resolution <= MAX_RESOLUTION_M) {
+    if !(MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&resolution) {
         return Err(bad(
             "resolution",
             format!(
-                "resolution {resolution} is not a positive number of metres up to \
-                 {MAX_RESOLUTION_M}"
+                "resolution {resolution} is not a cell size from {MIN_RESOLUTION_M} to \
+                 {MAX_RESOLUTION_M} m"
             ),
         ));
     }
@@ -143,33 +133,13 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
             ),
         ));
     }
-    let mut cells = vec![-1i8; width * height];
-    for row in 0..height {
-        let image_row = height - 1 - row;
-        for col in 0..width {
-            let Some(&v) = pixels.get(image_row * width + col) else {
-                continue;
-            };
-            let v = if negate { 255 - v } else { v };
-            let p = (255.0 - f64::from(v)) / 255.0;
-            cells[row * width + col] = match mode {
-                Mode::Raw => {
-                    if v <= 100 {
-                        v as i8
-                    } else {
-                        -1
-                    }
-                }
-                _ if p > occupied => 100,
-                _ if p < free => 0,
-                Mode::Trinary => -1,
-                Mode::Scale => {
-                    let ratio = (p - free) / (occupied - free);
-                    (99.0 * ratio).round().clamp(0.0, 100.0) as i8
-                }
-            };
-        }
-    }
+    let levels = Levels {
+        negate,
+        mode,
+        occupied,
+        free,
+    };
+    let cells = cells_of(&pixels, width, height, &levels);
     Ok(OccupancyMap {
         width,
         height,
@@ -177,6 +147,65 @@ pub fn read_map(yaml_path: &Path) -> Result<OccupancyMap, FormatError> {
         origin,
         cells,
     })
+}
+
+/// The YAML of a map, its errors located at a line of the text.
+fn parse_yaml(yaml_path: &Path, text: &str) -> Result<MapYaml, FormatError> {
+    serde_yaml_ng::from_str(text).map_err(|e| {
+        // The parser's mark can sit past the end of a text without a final newline: name
+        // the last line then.
+        let last_line = text.lines().count().max(1);
+        let location = e
+            .location()
+            .map_or(Location::None, |l| Location::Line(l.line().min(last_line)));
+        let message = e.to_string();
+        let message = message
+            .split(" at line ")
+            .next()
+            .unwrap_or_default()
+            .to_string();
+        FormatError::invalid(yaml_path, location, format!("YAML: {message}"))
+    })
+}
+
+/// How a map's grey values become occupancy.
+struct Levels {
+    negate: bool,
+    mode: Mode,
+    occupied: f64,
+    free: f64,
+}
+
+/// The cells of a map, bottom row first, from its image's grey values, top row first.
+fn cells_of(pixels: &[u8], width: usize, height: usize, levels: &Levels) -> Vec<i8> {
+    let mut cells = vec![-1i8; width * height];
+    for row in 0..height {
+        let image_row = height - 1 - row;
+        for col in 0..width {
+            let Some(&v) = pixels.get(image_row * width + col) else {
+                continue;
+            };
+            let v = if levels.negate { 255 - v } else { v };
+            let p = (255.0 - f64::from(v)) / 255.0;
+            cells[row * width + col] = match levels.mode {
+                Mode::Raw => {
+                    if v <= 100 {
+                        v as i8
+                    } else {
+                        -1
+                    }
+                }
+                _ if p > levels.occupied => 100,
+                _ if p < levels.free => 0,
+                Mode::Trinary => -1,
+                Mode::Scale => {
+                    let ratio = (p - levels.free) / (levels.occupied - levels.free);
+                    (99.0 * ratio).round().clamp(0.0, 100.0) as i8
+                }
+            };
+        }
+    }
+    cells
 }
 
 #[cfg(test)]
@@ -245,11 +274,11 @@ mod tests {
             ("image: m.pgm\nresolution: 1\n", "missing key `origin`"),
             (
                 "image: m.pgm\nresolution: -1\norigin: [0, 0, 0]\n",
-                "line 2: resolution -1 is not a positive",
+                "line 2: resolution -1 is not a cell size",
             ),
             (
                 "image: m.pgm\nresolution: 1\norigin: [0, 0]\n",
-                "line 3: origin must be 3 finite numbers",
+                "line 3: origin must be [x, y, yaw]",
             ),
             (
                 "image: m.pgm\nresolution: 1\norigin: [0, 0, 0]\nnegate: 2\n",
