@@ -7,7 +7,8 @@
 //!   planes.json     planes {id, label, normal, d (n.x = d), centroid, area_m2, points, hull},
 //!                   walls_2d (segments; "virtual": true closes a gap), room {center, yaw,
 //!                   width, depth}; 2D in the level frame (the input frame when up is +z)
-//!   segmented.pcd   every input point in input order: x y z plane (int32, -1 = none)
+//!   segmented.pcd   every input point in input order: x y z, the fields every input has
+//!                   (such as label or intensity), plane (int32, -1 = none)
 //!   planes.ply      the points on planes, coloured by label
 //!   outline.svg     top view: walls, gaps, the room rectangle
 //! ```
@@ -15,7 +16,8 @@
 use hybridmap_formats::pcd::{PcdEncoding, write_pcd_view};
 use hybridmap_formats::ply::{PlyEncoding, write_ply_view};
 use hybridmap_formats::{
-    ChannelValues, CloudView, FormatError, ScalarKind, write_atomically, write_bytes_atomically,
+    Channel, ChannelValues, CloudView, FormatError, ScalarKind, write_atomically,
+    write_bytes_atomically,
 };
 use hybridmap_planes::{PlaneMap, ScanSet};
 use hybridmap_render::{label_colour, outline_svg};
@@ -168,18 +170,29 @@ impl PlanesJson {
     }
 }
 
-/// Writes every output file of `map` for the scans `set`, and `evaluation.json` when an
+/// What the outputs are made of: the scans, the fields of their points besides x, y and z
+/// (one value per point of `set`), and their planes.
+#[derive(Debug, Clone, Copy)]
+pub struct ScanOutputs<'a> {
+    /// The scans.
+    pub set: &'a ScanSet,
+    /// The input's own per-point fields, kept in `segmented.pcd`.
+    pub channels: &'a [Channel],
+    /// The planes found.
+    pub map: &'a PlaneMap,
+}
+
+/// Writes every output file of the planes of `input`, and `evaluation.json` when an
 /// evaluation is given, into the folder `out` (which must not exist unless `replace`) as a
 /// whole ([`crate::out_dir::write_whole`]): on failure nothing is left behind.
 pub fn write_outputs(
     out: &Path,
     replace: bool,
-    set: &ScanSet,
-    map: &PlaneMap,
+    input: &ScanOutputs<'_>,
     evaluation: Option<&impl Serialize>,
 ) -> Result<(), PlanesOutError> {
     crate::out_dir::write_whole(out, replace, |dir| {
-        write_all(dir, set, map)?;
+        write_all(dir, input)?;
         if let Some(e) = evaluation {
             write_atomically(&dir.join("evaluation.json"), |w| {
                 serde_json::to_writer_pretty(&mut *w, e).map_err(std::io::Error::other)?;
@@ -190,13 +203,14 @@ pub fn write_outputs(
     })
 }
 
-fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
+fn write_all(dir: &Path, input: &ScanOutputs<'_>) -> Result<(), PlanesOutError> {
+    let (set, map) = (input.set, input.map);
     // The coloured cloud, whose making takes longest, from the start beside the other
     // three: the writing and syncing of the two clouds overlap.
     let (coloured, rest) = rayon::join(
         || write_coloured(dir, set, map),
         || -> Result<(), PlanesOutError> {
-            write_segmented(dir, set, map)?;
+            write_segmented(dir, input)?;
             let json = PlanesJson::of(map);
             write_atomically(&dir.join("planes.json"), |w| {
                 serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::other)?;
@@ -211,12 +225,17 @@ fn write_all(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutE
 }
 
 /// `segmented.pcd`: every input point with its plane.
-fn write_segmented(dir: &Path, set: &ScanSet, map: &PlaneMap) -> Result<(), PlanesOutError> {
-    // Borrowed as they are: the points and their planes are written without a copy.
-    let segmented = CloudView::unorganized(&set.points).with_channel(
+fn write_segmented(dir: &Path, input: &ScanOutputs<'_>) -> Result<(), PlanesOutError> {
+    // Borrowed as they are: the points, their fields and their planes are written without
+    // a copy. An input field named `plane` gives way to the planes found.
+    let mut segmented = CloudView::unorganized(&input.set.points);
+    for c in input.channels.iter().filter(|c| c.name != "plane") {
+        segmented = segmented.with_channel(&c.name, c.kind, ChannelValues::F64(&c.values));
+    }
+    let segmented = segmented.with_channel(
         "plane",
         ScalarKind::I32,
-        ChannelValues::I32(&map.point_planes),
+        ChannelValues::I32(&input.map.point_planes),
     );
     write_pcd_view(&dir.join("segmented.pcd"), &segmented, PcdEncoding::Binary)?;
     Ok(())

@@ -9,7 +9,7 @@
 
 use crate::run_dir::load::{run_root, selected_stops};
 use crate::run_dir::{RunDirError, SweepIndex, read_json, scanner_mount};
-use hybridmap_formats::{FormatError, PointCloud, read_cloud};
+use hybridmap_formats::{Channel, FormatError, PointCloud, read_cloud};
 use hybridmap_geometry::{Isometry3, Point3, Vector3};
 use hybridmap_pipeline::transformed;
 use hybridmap_planes::ScanSet;
@@ -49,23 +49,40 @@ pub struct InputOptions {
     pub sensor_m: Option<[f64; 3]>,
 }
 
+/// Every input loaded: the scan set, where each scan came from, and the per-point fields
+/// of the inputs besides x, y and z.
+#[derive(Debug, Default)]
+pub struct LoadedScans {
+    /// The points of every scan in one frame.
+    pub set: ScanSet,
+    /// Each scan's file and placement, in order.
+    pub scans: Vec<LoadedScan>,
+    /// The fields every input has (by name, the first input's type), one value per point
+    /// of `set`: they go into `segmented.pcd` beside the planes.
+    pub channels: Vec<Channel>,
+}
+
 /// Loads every input into one scan set.
 pub fn load_scans(
     inputs: &[PathBuf],
     options: &InputOptions,
-) -> Result<(ScanSet, Vec<LoadedScan>), ScanInputError> {
-    let mut set = ScanSet::default();
-    let mut loaded = Vec::new();
+) -> Result<LoadedScans, ScanInputError> {
+    let mut loaded = LoadedScans::default();
     let mut all_posed = true;
     for input in inputs {
         if is_index(input) {
-            load_index(input, options, &mut set, &mut loaded)?;
+            load_index(input, options, &mut loaded)?;
         } else {
             let cloud = read_cloud(input)?;
             let (pose, points) = (cloud.viewpoint, cloud.len());
             all_posed &= pose != Isometry3::identity();
-            add_cloud(&mut set, cloud, &pose, options.sensor_m.unwrap_or([0.0; 3]));
-            loaded.push(LoadedScan {
+            add_cloud(
+                &mut loaded,
+                cloud,
+                &pose,
+                options.sensor_m.unwrap_or([0.0; 3]),
+            );
+            loaded.scans.push(LoadedScan {
                 file: input.clone(),
                 stop: None,
                 pose,
@@ -73,8 +90,8 @@ pub fn load_scans(
             });
         }
     }
-    set.up = all_posed.then(Vector3::z);
-    Ok((set, loaded))
+    loaded.set.up = all_posed.then(Vector3::z);
+    Ok(loaded)
 }
 
 /// Whether a path names a sweep index rather than a cloud.
@@ -86,8 +103,7 @@ pub fn is_index(path: &Path) -> bool {
 fn load_index(
     path: &Path,
     options: &InputOptions,
-    set: &mut ScanSet,
-    loaded: &mut Vec<LoadedScan>,
+    loaded: &mut LoadedScans,
 ) -> Result<(), ScanInputError> {
     let index: SweepIndex = read_json(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -106,8 +122,8 @@ fn load_index(
         let points = cloud.len();
         // The robot frame has its origin on the floor: z up from the floor.
         let pose = entry.pose.to_isometry3(0.0);
-        add_cloud(set, cloud, &pose, mount);
-        loaded.push(LoadedScan {
+        add_cloud(loaded, cloud, &pose, mount);
+        loaded.scans.push(LoadedScan {
             file,
             stop: Some(s),
             pose,
@@ -119,7 +135,28 @@ fn load_index(
 
 /// Adds a cloud's points to `set`, moved by `pose`. The cloud is taken: the first scan's
 /// points (a single cloud's, often millions) then go in without a copy.
-fn add_cloud(set: &mut ScanSet, cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
+fn add_cloud(loaded: &mut LoadedScans, cloud: PointCloud, pose: &Isometry3, sensor_m: [f64; 3]) {
     let sensor = pose * Point3::new(sensor_m[0], sensor_m[1], sensor_m[2]);
-    set.push_owned(transformed(cloud.points, pose), sensor);
+    let first = loaded.scans.is_empty();
+    let channels = cloud.channels;
+    loaded
+        .set
+        .push_owned(transformed(cloud.points, pose), sensor);
+    keep_shared_channels(&mut loaded.channels, channels, first);
+}
+
+/// Adds a cloud's fields to those kept: the first cloud's are taken as they are; after it,
+/// a field kept stays only if the cloud has one of its name, whose values are appended.
+fn keep_shared_channels(kept: &mut Vec<Channel>, mut channels: Vec<Channel>, first: bool) {
+    if first {
+        *kept = channels;
+        return;
+    }
+    kept.retain_mut(|k| {
+        let Some(i) = channels.iter().position(|c| c.name == k.name) else {
+            return false;
+        };
+        k.values.append(&mut channels[i].values);
+        true
+    });
 }

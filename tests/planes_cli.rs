@@ -7,9 +7,9 @@ mod common;
 use common::{
     Furniture, Room, Row, SharedRun, Waypoint, copy_dir, hybridmap, rooms_in_a_row, s, stderr,
 };
-use hybridmap_formats::PointCloud;
 use hybridmap_formats::pcd::{PcdEncoding, read_pcd, write_pcd};
 use hybridmap_formats::ply::read_ply;
+use hybridmap_formats::{Channel, PointCloud, ScalarKind};
 use std::path::{Path, PathBuf};
 
 /// One furnished room of 5 m x 4 m (a desk, a sideboard, a cabinet) with one stop.
@@ -240,4 +240,52 @@ fn a_robot_run_with_only_the_mount_in_config_json_is_read() {
     let segmented = read_pcd(&out.join("segmented.pcd")).expect("segmented.pcd");
     assert_eq!(segmented.len(), input.len());
     assert!(out.join("planes.json").is_file());
+}
+
+/// `segmented.pcd` keeps the fields every input has (here `label`, and `intensity` of the
+/// first cloud alone is dropped), values in input order, and adds `plane`.
+#[test]
+fn segmented_pcd_keeps_the_inputs_fields() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let floor = |at: &str, intensity: bool| {
+        let mut cloud = PointCloud::from_points(
+            (0..5000)
+                .map(|i| [(i % 100) as f32 * 0.05, (i / 100) as f32 * 0.05, 0.0])
+                .collect(),
+        );
+        cloud.channels.push(Channel {
+            name: "label".into(),
+            kind: ScalarKind::U32,
+            values: (0..5000).map(|i| f64::from(i % 7)).collect(),
+        });
+        if intensity {
+            cloud.channels.push(Channel {
+                name: "intensity".into(),
+                kind: ScalarKind::F32,
+                values: vec![0.5; 5000],
+            });
+        }
+        let path = tmp.path().join(at);
+        write_pcd(&path, &cloud, PcdEncoding::Binary).expect("write");
+        path
+    };
+    let (a, b) = (floor("a.pcd", true), floor("b.pcd", false));
+    let out = tmp.path().join("one");
+    let o = hybridmap(&["planes", s(&a), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let one = read_pcd(&out.join("segmented.pcd")).expect("segmented");
+    let names: Vec<&str> = one.channels.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["label", "intensity", "plane"]);
+    assert_eq!(
+        one.channels[0].values[..8],
+        [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 0.0]
+    );
+    let out = tmp.path().join("two");
+    let o = hybridmap(&["planes", s(&a), s(&b), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let two = read_pcd(&out.join("segmented.pcd")).expect("segmented");
+    let names: Vec<&str> = two.channels.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["label", "plane"]);
+    assert_eq!(two.len(), 10_000);
+    assert_eq!(two.channels[0].values[4999..5002], [1.0, 0.0, 1.0]);
 }

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use hybridmap::out_dir::check_replaceable;
-use hybridmap::planes_out::{OUTPUT_FILES, write_outputs};
+use hybridmap::planes_out::{OUTPUT_FILES, ScanOutputs, write_outputs};
 use hybridmap::run_dir::load_stop_truth;
 use hybridmap::scan_input::{InputOptions, is_index, load_scans};
 use hybridmap_eval::plane_map::{Evaluation, evaluate};
@@ -76,11 +76,12 @@ pub fn run(args: &Args) -> Result<()> {
         },
     };
     check_replaceable(&args.out, args.force)?;
-    let (set, loaded) = load_scans(&args.inputs, &options)?;
+    let loaded = load_scans(&args.inputs, &options)?;
+    let set = &loaded.set;
     let load_s = started.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let map = pipeline(&set, &cfg)?;
+    let map = pipeline(set, &cfg)?;
     let extract_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -98,10 +99,15 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         None
     };
-    write_outputs(&args.out, args.force, &set, &map, evaluation.as_ref())?;
+    let input = ScanOutputs {
+        set,
+        channels: &loaded.channels,
+        map: &map,
+    };
+    write_outputs(&args.out, args.force, &input, evaluation.as_ref())?;
     let write_s = t.elapsed().as_secs_f64();
 
-    print_summary(loaded.len(), &set, &map, evaluation.as_ref());
+    print_summary(loaded.scans.len(), set, &map, evaluation.as_ref());
     println!(
         "time         load {:.3} s, extract {:.3} s, write {:.3} s",
         load_s, extract_s, write_s
