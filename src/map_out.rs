@@ -9,6 +9,7 @@
 //!   planes/stop_NNNN.json         each stop's planes, map frame (as `hybridmap planes`)
 //!   planes/merged.json            the planes of all stops together
 //!   rooms.png                     16-bit room ids of the hybrid map
+//!   rooms_preview.png             the same rooms in colour, for a person to look at
 //!   topology.json                 rooms (with their places), doors, the fused 3D walls
 //!   topology_2d.json              rooms and doors of the planar grid alone
 //!   evaluation.json               scores against the truth (simulated runs)

@@ -84,9 +84,39 @@ pub fn write_whole<E: From<OutDirError>>(
     placed
 }
 
+/// What a written folder holds, for a command to end with: `DIR: a.pgm, b.json, sub/ (N
+/// files)`, names sorted. A folder that cannot be read gives its name alone.
+pub fn contents(dir: &Path) -> String {
+    let entries = |d: &Path| -> Vec<(String, bool)> {
+        let mut v: Vec<(String, bool)> = std::fs::read_dir(d)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| {
+                let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+                (e.file_name().to_string_lossy().into_owned(), is_dir)
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let listed: Vec<String> = entries(dir)
+        .into_iter()
+        .map(|(name, is_dir)| {
+            if is_dir {
+                let n = entries(&dir.join(&name)).len();
+                format!("{name}/ ({n} file{})", if n == 1 { "" } else { "s" })
+            } else {
+                name
+            }
+        })
+        .collect();
+    format!("{}: {}", dir.display(), listed.join(", "))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{OutDirError, write_whole};
+    use super::{OutDirError, contents, write_whole};
 
     #[test]
     fn a_folder_is_replaced_only_when_asked_and_never_half_written() {
@@ -123,5 +153,11 @@ mod tests {
             .map(|e| e.file_name())
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("out")]);
+        std::fs::create_dir(out.join("sub")).expect("sub");
+        std::fs::write(out.join("sub/b.txt"), "b").expect("b");
+        assert_eq!(
+            contents(&out),
+            format!("{}: a.txt, sub/ (1 file)", out.display())
+        );
     }
 }

@@ -1,16 +1,17 @@
-//! The topological map's files: the input map, `rooms.png`, `topology.json` and
-//! `topology.svg`.
+//! The topological map's files: the input map, `rooms.png` (and its colour preview),
+//! `topology.json` and `topology.svg`.
 
 use anyhow::Result;
 use hybridmap_eval::topology_truth::{found, rectangle_polygon};
 use hybridmap_eval::{FoundDoor, FoundRoom};
 use hybridmap_formats::FormatError;
-use hybridmap_formats::label_image::label_png;
+use hybridmap_formats::label_image::{label_png, label_preview_png};
 use hybridmap_formats::map_server::{
     MAX_RESOLUTION_M, MIN_RESOLUTION_M, OccupancyMap, read_grayscale, read_map,
 };
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_geometry::Point2;
+use hybridmap_render::room_colour;
 use hybridmap_topology::graph::TopologicalMap;
 use hybridmap_topology::room_segmentation::RoomSegmentation;
 use serde::{Deserialize, Serialize};
@@ -44,13 +45,45 @@ pub fn read_input_map(path: &Path, resolution_m: Option<f64>) -> Result<Occupanc
     Ok(OccupancyMap::from_floor_plan(w, h, &pixels, resolution_m))
 }
 
-/// Writes the room labels as a 16-bit PNG the size of the map, top row first.
+/// Writes the room labels as a 16-bit PNG the size of the map, top row first, and its
+/// colour preview ([`ROOMS_PREVIEW`]) beside it.
 pub fn write_rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<(), FormatError> {
-    write_bytes_atomically(path, &rooms_png(path, segmentation)?)
+    write_bytes_atomically(path, &rooms_png(path, segmentation)?)?;
+    let preview = path.with_file_name(ROOMS_PREVIEW);
+    write_bytes_atomically(&preview, &rooms_preview_png(&preview, segmentation)?)
 }
 
 /// The bytes [`write_rooms_png`] writes to `path` (which errors name).
 pub fn rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<Vec<u8>, FormatError> {
+    let (w, h) = (segmentation.width, segmentation.height);
+    label_png(path, w, h, &labels_top_first(segmentation))
+}
+
+/// The file name of the colour picture of the rooms written beside `rooms.png`.
+pub const ROOMS_PREVIEW: &str = "rooms_preview.png";
+
+/// The colour of cells of no room in [`rooms_preview_png`].
+const NO_ROOM_COLOUR: [u8; 3] = [48, 48, 48];
+
+/// The bytes of `rooms_preview.png`: each room in its colour (the colours of
+/// `topology.svg` and the report), cells of no room dark grey.
+pub fn rooms_preview_png(
+    path: &Path,
+    segmentation: &RoomSegmentation,
+) -> Result<Vec<u8>, FormatError> {
+    let (w, h) = (segmentation.width, segmentation.height);
+    label_preview_png(path, w, h, &labels_top_first(segmentation), |id| {
+        if id == 0 {
+            NO_ROOM_COLOUR
+        } else {
+            let (r, g, b) = room_colour(id);
+            [r, g, b]
+        }
+    })
+}
+
+/// The labels of a segmentation in image order, top row first.
+fn labels_top_first(segmentation: &RoomSegmentation) -> Vec<u32> {
     let (w, h) = (segmentation.width, segmentation.height);
     let mut top_first = vec![0u32; w * h];
     for row in 0..h {
@@ -58,7 +91,7 @@ pub fn rooms_png(path: &Path, segmentation: &RoomSegmentation) -> Result<Vec<u8>
         top_first[image_row * w..(image_row + 1) * w]
             .copy_from_slice(&segmentation.labels[row * w..(row + 1) * w]);
     }
-    label_png(path, w, h, &top_first)
+    top_first
 }
 
 /// The map a `topology.json` was made on.

@@ -98,6 +98,7 @@ fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
         "planes/stop_0001.json",
         "planes/merged.json",
         "rooms.png",
+        "rooms_preview.png",
         "topology.json",
         "topology_2d.json",
         "evaluation.json",
@@ -105,6 +106,18 @@ fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
     ] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
+    // The command ends by listing what it wrote.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let wrote = stdout
+        .lines()
+        .find(|l| l.starts_with("wrote "))
+        .unwrap_or_default();
+    assert!(
+        wrote.contains("map_2d.pgm")
+            && wrote.contains("planes/ (3 files)")
+            && wrote.contains("rooms_preview.png"),
+        "{stdout}"
+    );
     let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
         .expect("list")
         .filter_map(|e| e.ok())

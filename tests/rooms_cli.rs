@@ -261,6 +261,23 @@ fn room_labels(plan: &Plan, labels: &[u32]) -> [u32; 3] {
     ids
 }
 
+/// rooms_preview.png: RGB, each room in its colour (as the report draws it), no room dark.
+fn check_preview(path: &Path, labels: &[u32]) {
+    let img = image::open(path).expect("rooms_preview.png decodes");
+    let rgb = img.as_rgb8().expect("rooms_preview.png is 8-bit RGB");
+    assert_eq!(rgb.as_raw().len(), labels.len() * 3);
+    for (pixel, &id) in rgb.as_raw().chunks_exact(3).zip(labels) {
+        let want = match id {
+            0 => [48, 48, 48],
+            _ => {
+                let (r, g, b) = hybridmap_render::room_colour(id);
+                [r, g, b]
+            }
+        };
+        assert_eq!(pixel, want, "room {id}");
+    }
+}
+
 /// Checks rooms.png and topology.json of the plan's segmentation with the map at `origin`
 /// and `res` metres per pixel; returns the JSON.
 fn check_segmentation(plan: &Plan, out: &Path, origin: [f64; 2], res: f64) -> Value {
@@ -268,6 +285,7 @@ fn check_segmentation(plan: &Plan, out: &Path, origin: [f64; 2], res: f64) -> Va
     let distinct: std::collections::BTreeSet<u32> =
         labels.iter().copied().filter(|&l| l != 0).collect();
     assert_eq!(distinct.len(), 3, "room ids in rooms.png: {distinct:?}");
+    check_preview(&out.join("rooms_preview.png"), &labels);
     let ids = room_labels(plan, &labels);
     for row in 0..H {
         for col in 0..W {
@@ -449,7 +467,12 @@ fn two_runs_write_identical_files() {
     let plan = Plan::new();
     let a = segmented_png(tmp.path(), &plan, "a", &[]);
     let b = segmented_png(tmp.path(), &plan, "b", &[]);
-    for name in ["rooms.png", "topology.json", "topology.svg"] {
+    for name in [
+        "rooms.png",
+        "rooms_preview.png",
+        "topology.json",
+        "topology.svg",
+    ] {
         let (x, y) = (
             std::fs::read(a.join(name)).expect("first run's file"),
             std::fs::read(b.join(name)).expect("second run's file"),
@@ -463,7 +486,15 @@ fn two_runs_write_identical_files() {
         .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["rooms.png", "topology.json", "topology.svg"]);
+    assert_eq!(
+        names,
+        [
+            "rooms.png",
+            "rooms_preview.png",
+            "topology.json",
+            "topology.svg"
+        ]
+    );
 }
 
 fn eval_json(args: &[&str]) -> Value {

@@ -76,6 +76,7 @@ pub fn map_run(
     write_outputs(out, replace, &result, evaluation.as_ref(), &html)?;
     let write_s = t.elapsed().as_secs_f64();
     print_summary(&result, evaluation.as_ref(), [load_s, eval_s, write_s]);
+    println!("wrote        {}", hybridmap::out_dir::contents(out));
     println!("report       {}", out.join("report.html").display());
     Ok((result, evaluation))
 }

@@ -2,7 +2,9 @@
 
 use anyhow::Result;
 use hybridmap::out_dir::{check_replaceable, write_whole};
-use hybridmap::topology_out::{read_input_map, rooms_png, topology_json, write_text};
+use hybridmap::topology_out::{
+    ROOMS_PREVIEW, read_input_map, rooms_png, rooms_preview_png, topology_json, write_text,
+};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_pipeline::occupancy::free_space_of;
 use hybridmap_render::{map_image, topology_svg_over};
@@ -18,7 +20,8 @@ pub struct Args {
     /// at least 250 = free, anything else unknown).
     #[arg(value_name = "MAP")]
     pub map: PathBuf,
-    /// Output folder: rooms.png (16-bit room ids), topology.json, topology.svg.
+    /// Output folder: rooms.png (16-bit room ids), rooms_preview.png (in colour),
+    /// topology.json, topology.svg.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Cell size of an image map, metres; a YAML's own resolution unless given [default: 0.05].
@@ -55,7 +58,11 @@ pub fn run(args: &Args) -> Result<()> {
     let rooms_path = args.out.join("rooms.png");
     let (topo, png) = rayon::join(
         || graph_of(&space, &segmentation, &cfg.shape),
-        || rooms_png(&rooms_path, &segmentation),
+        || {
+            let preview = args.out.join(ROOMS_PREVIEW);
+            rooms_png(&rooms_path, &segmentation)
+                .and_then(|png| Ok((png, rooms_preview_png(&preview, &segmentation)?)))
+        },
     );
     let seconds = started.elapsed().as_secs_f64();
 
@@ -66,10 +73,13 @@ pub fn run(args: &Args) -> Result<()> {
         || topology_svg_over(&map, &image?, &topo),
     );
     let (json, svg) = (json? + "\n", svg?);
-    let png = png?;
+    let (png, preview) = png?;
     write_whole(&args.out, args.force, |dir| -> Result<()> {
         let (png, (json, svg)) = rayon::join(
-            || write_bytes_atomically(&dir.join("rooms.png"), &png),
+            || {
+                write_bytes_atomically(&dir.join("rooms.png"), &png)?;
+                write_bytes_atomically(&dir.join(ROOMS_PREVIEW), &preview)
+            },
             || {
                 rayon::join(
                     || write_text(&dir.join("topology.json"), &json),

@@ -3,7 +3,7 @@
 
 use crate::atomic::write_bytes_atomically;
 use crate::{FormatError, Location};
-use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Luma};
+use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Luma, Rgb};
 use std::io::Cursor;
 use std::path::Path;
 
@@ -51,6 +51,37 @@ pub fn label_png(
         })?;
     let mut png = Cursor::new(Vec::new());
     DynamicImage::ImageLuma16(buffer)
+        .write_to(&mut png, ImageFormat::Png)
+        .map_err(|e| {
+            FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}"))
+        })?;
+    Ok(png.into_inner())
+}
+
+/// A colour picture of `labels` (as [`label_png`] takes them) for a person to look at: an
+/// 8-bit RGB PNG whose every pixel is `colour(label)`. A 16-bit id image shows as black in
+/// most viewers; this one beside it shows the regions.
+pub fn label_preview_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    labels: &[u32],
+    colour: impl Fn(u32) -> [u8; 3],
+) -> Result<Vec<u8>, FormatError> {
+    if labels.len() != width * height || width == 0 || height == 0 {
+        return Err(FormatError::invalid(
+            path,
+            Location::None,
+            format!("{} labels for a {width} x {height} image", labels.len()),
+        ));
+    }
+    let pixels: Vec<u8> = labels.iter().flat_map(|&l| colour(l)).collect();
+    let buffer: ImageBuffer<Rgb<u8>, Vec<u8>> =
+        ImageBuffer::from_raw(width as u32, height as u32, pixels).ok_or_else(|| {
+            FormatError::invalid(path, Location::None, "image buffer size mismatch")
+        })?;
+    let mut png = Cursor::new(Vec::new());
+    DynamicImage::ImageRgb8(buffer)
         .write_to(&mut png, ImageFormat::Png)
         .map_err(|e| {
             FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}"))
