@@ -183,6 +183,9 @@ pub struct MotionConfig {
     pub robot_height_m: f64,
     /// Cell size of the planning grid, metres.
     pub planning_resolution_m: f64,
+    /// The most cells the planning grid may hold (about 28 bytes each): a larger world is
+    /// an error before the grid is made. The default, 2^24, is a 5 cm grid over 42,000 m².
+    pub max_planning_cells: u64,
     /// Whether the tour ends where it started (closing a loop).
     pub return_to_start: bool,
 }
@@ -196,6 +199,7 @@ impl Default for MotionConfig {
             preferred_clearance_m: 0.25,
             robot_height_m: 1.2,
             planning_resolution_m: 0.05,
+            max_planning_cells: 1 << 24,
             return_to_start: true,
         }
     }

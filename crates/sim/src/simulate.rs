@@ -15,7 +15,7 @@ use rayon::prelude::*;
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// No tour through the world could be planned.
-    #[error("cannot plan the tour of world '{world}': {source}")]
+    #[error("cannot plan the tour of world '{world}'")]
     Tour {
         /// The world's name.
         world: String,

@@ -36,6 +36,24 @@ pub enum TourError {
         /// The robot radius used.
         radius_m: f64,
     },
+    /// The world is too large for the planning grid.
+    #[error(
+        "the world spans {width_m:.0} x {height_m:.0} m: its planning grid of {resolution_m} m \
+         cells would hold {cells:.0} cells, more than max_planning_cells = {limit} (a building \
+         floor holds a few million)"
+    )]
+    TooLarge {
+        /// Width of the rooms' bounds, metres.
+        width_m: f64,
+        /// Height of the rooms' bounds, metres.
+        height_m: f64,
+        /// The grid's cell size, metres.
+        resolution_m: f64,
+        /// Cells the grid would hold.
+        cells: f64,
+        /// The most it may hold.
+        limit: u64,
+    },
 }
 
 /// One piece of the robot's motion.
@@ -143,7 +161,7 @@ struct Grid {
 }
 
 impl Grid {
-    fn build(world: &World, cfg: &MotionConfig) -> Grid {
+    fn build(world: &World, cfg: &MotionConfig) -> Result<Grid, TourError> {
         let res = cfg.planning_resolution_m.max(0.01);
         let (mut lo, mut hi) = (
             Point2::new(f64::INFINITY, f64::INFINITY),
@@ -156,8 +174,21 @@ impl Grid {
             }
         }
         let (x0, y0) = (lo.x - 0.5, lo.y - 0.5);
-        let w = (((hi.x - lo.x) + 1.0) / res).ceil() as usize;
-        let h = (((hi.y - lo.y) + 1.0) / res).ceil() as usize;
+        let (w_cells, h_cells) = (
+            (((hi.x - lo.x) + 1.0) / res).ceil(),
+            (((hi.y - lo.y) + 1.0) / res).ceil(),
+        );
+        // Checked before anything is sized by it; `!(<=)` also refuses NaN (no rooms).
+        if !(w_cells * h_cells <= cfg.max_planning_cells as f64) {
+            return Err(TourError::TooLarge {
+                width_m: hi.x - lo.x,
+                height_m: hi.y - lo.y,
+                resolution_m: res,
+                cells: w_cells * h_cells,
+                limit: cfg.max_planning_cells,
+            });
+        }
+        let (w, h) = (w_cells as usize, h_cells as usize);
         let mut free = vec![false; w * h];
         for (i, f) in free.iter_mut().enumerate() {
             let p = Point2::new(
@@ -193,14 +224,14 @@ impl Grid {
             .into_iter()
             .map(|d2| d2.sqrt() * res)
             .collect();
-        Grid {
+        Ok(Grid {
             x0,
             y0,
             res,
             w,
             h,
             clearance_m,
-        }
+        })
     }
 
     fn cell(&self, p: &Point2) -> Option<usize> {
@@ -257,50 +288,103 @@ impl Ord for Open {
     }
 }
 
-/// Dijkstra from `start` over traversable cells, cost growing near obstacles.
-fn dijkstra(grid: &Grid, start: usize, cfg: &MotionConfig) -> (Vec<f64>, Vec<usize>) {
-    let n = grid.w * grid.h;
-    let mut cost = vec![f64::INFINITY; n];
-    let mut parent = vec![usize::MAX; n];
-    let mut heap = BinaryHeap::new();
-    cost[start] = 0.0;
-    heap.push(Open(0.0, start));
-    let want = cfg.robot_radius_m + cfg.preferred_clearance_m;
-    while let Some(Open(c, i)) = heap.pop() {
-        if c > cost[i] {
-            continue;
-        }
-        let (col, row) = ((i % grid.w) as i64, (i / grid.w) as i64);
-        for (dc, dr, len) in [
-            (1, 0, 1.0),
-            (-1, 0, 1.0),
-            (0, 1, 1.0),
-            (0, -1, 1.0),
-            (1, 1, 2f64.sqrt()),
-            (1, -1, 2f64.sqrt()),
-            (-1, 1, 2f64.sqrt()),
-            (-1, -1, 2f64.sqrt()),
-        ] {
-            let (c2, r2) = (col + dc, row + dr);
-            if c2 < 0 || r2 < 0 || c2 as usize >= grid.w || r2 as usize >= grid.h {
-                continue;
-            }
-            let j = r2 as usize * grid.w + c2 as usize;
-            let clear = grid.clearance_m[j];
-            if clear < cfg.robot_radius_m {
-                continue;
-            }
-            let penalty =
-                1.0 + 4.0 * ((want - clear).max(0.0) / cfg.preferred_clearance_m.max(1e-3));
-            let nc = c + len * grid.res * penalty;
-            if nc < cost[j] {
-                cost[j] = nc;
-                parent[j] = i;
-                heap.push(Open(nc, j));
-            }
+/// Dijkstra's search over traversable cells, cost growing near obstacles. Its buffers are
+/// kept from one search to the next and only the cells a search touched are reset: the
+/// tour searches once per stop, and a fresh grid-sized buffer per search made the planning
+/// of a large floor quadratic in its area.
+struct Search {
+    cost: Vec<f64>,
+    parent: Vec<usize>,
+    is_target: Vec<bool>,
+    touched: Vec<usize>,
+    heap: BinaryHeap<Open>,
+}
+
+impl Search {
+    fn new(grid: &Grid) -> Self {
+        let n = grid.w * grid.h;
+        Search {
+            cost: vec![f64::INFINITY; n],
+            parent: vec![usize::MAX; n],
+            is_target: vec![false; n],
+            touched: Vec::new(),
+            heap: BinaryHeap::new(),
         }
     }
-    (cost, parent)
+
+    /// Searches from `start` until every cell as cheap as the cheapest of `targets` is
+    /// settled (every cell when `targets` is empty or none can be reached). The targets'
+    /// costs are then exact up to that cost, every other target's is higher, and the path
+    /// to the cheapest is final: the choice of the nearest stop is that of a full search.
+    fn run(&mut self, grid: &Grid, start: usize, cfg: &MotionConfig, targets: &[usize]) {
+        for &i in &self.touched {
+            self.cost[i] = f64::INFINITY;
+            self.parent[i] = usize::MAX;
+        }
+        self.touched.clear();
+        self.heap.clear();
+        for &t in targets {
+            self.is_target[t] = true;
+        }
+        self.cost[start] = 0.0;
+        self.touched.push(start);
+        self.heap.push(Open(0.0, start));
+        let want = cfg.robot_radius_m + cfg.preferred_clearance_m;
+        let mut reached: Option<f64> = None;
+        while let Some(Open(c, i)) = self.heap.pop() {
+            if c > self.cost[i] {
+                continue;
+            }
+            if reached.is_some_and(|r| c > r) {
+                break;
+            }
+            if self.is_target[i] && reached.is_none() {
+                reached = Some(c);
+            }
+            let (col, row) = ((i % grid.w) as i64, (i / grid.w) as i64);
+            for (dc, dr, len) in [
+                (1, 0, 1.0),
+                (-1, 0, 1.0),
+                (0, 1, 1.0),
+                (0, -1, 1.0),
+                (1, 1, 2f64.sqrt()),
+                (1, -1, 2f64.sqrt()),
+                (-1, 1, 2f64.sqrt()),
+                (-1, -1, 2f64.sqrt()),
+            ] {
+                let (c2, r2) = (col + dc, row + dr);
+                if c2 < 0 || r2 < 0 || c2 as usize >= grid.w || r2 as usize >= grid.h {
+                    continue;
+                }
+                let j = r2 as usize * grid.w + c2 as usize;
+                let clear = grid.clearance_m[j];
+                if clear < cfg.robot_radius_m {
+                    continue;
+                }
+                let penalty =
+                    1.0 + 4.0 * ((want - clear).max(0.0) / cfg.preferred_clearance_m.max(1e-3));
+                let nc = c + len * grid.res * penalty;
+                if nc < self.cost[j] {
+                    if self.cost[j].is_infinite() {
+                        self.touched.push(j);
+                    }
+                    self.cost[j] = nc;
+                    self.parent[j] = i;
+                    self.heap.push(Open(nc, j));
+                }
+            }
+        }
+        for &t in targets {
+            self.is_target[t] = false;
+        }
+    }
+}
+
+/// A full search from `start`: the cost and the parent of every cell.
+fn dijkstra(grid: &Grid, start: usize, cfg: &MotionConfig) -> (Vec<f64>, Vec<usize>) {
+    let mut search = Search::new(grid);
+    search.run(grid, start, cfg, &[]);
+    (search.cost, search.parent)
 }
 
 /// Shortens a grid path by straight lines that keep at least the clearance the path had.
@@ -341,7 +425,7 @@ pub fn plan_tour(
     cfg: &MotionConfig,
     scan_duration_s: f64,
 ) -> Result<Tour, TourError> {
-    let grid = Grid::build(world, cfg);
+    let grid = Grid::build(world, cfg)?;
     let radius = cfg.robot_radius_m;
     let stops = stops(world, &grid, cfg)?;
     let ordered = !world.tour.is_empty();
@@ -379,8 +463,19 @@ pub fn plan_tour(
     let mut tour_stops = Vec::new();
     // A short rest at the start, as a robot waits for its sensors.
     timeline.rest();
+    let mut search = Search::new(&grid);
+    let mut targets = Vec::new();
     while !remaining.is_empty() {
-        let (cost, parent) = dijkstra(&grid, current, cfg);
+        // The next stop given, or every stop left for the nearest of them.
+        targets.clear();
+        let candidates = if ordered {
+            &remaining[..1]
+        } else {
+            &remaining[..]
+        };
+        targets.extend(candidates.iter().map(|&k| stop_cells[k]));
+        search.run(&grid, current, cfg, &targets);
+        let (cost, parent) = (&search.cost, &search.parent);
         let (k, next) = next_stop(ordered, &remaining, &cost, &stop_cells)
             .ok_or_else(|| no_room("the tour".into(), timeline.pose.translation()))?;
         let target = stop_cells[next];

@@ -106,6 +106,19 @@ fn checked_rectangles(
             format!("an empty plan of {} x {} pixels", plan.width, plan.height),
         ));
     }
+    let (w_m, h_m) = (plan.width as f64 * res, plan.height as f64 * res);
+    if w_m.max(h_m) > crate::MAX_COORDINATE_M {
+        return Err(invalid(
+            "resolution",
+            format!(
+                "{} x {} pixels of {res} m span {w_m} x {h_m} m, more than the {} m a world \
+                 may span",
+                plan.width,
+                plan.height,
+                crate::MAX_COORDINATE_M
+            ),
+        ));
+    }
     if plan.width.checked_mul(plan.height) != Some(plan.pixels.len()) {
         return Err(invalid(
             "pixels",
@@ -308,7 +321,10 @@ mod tests {
         );
         let clean = vec![255u8; side * side];
         assert!(plan(0.05, &clean).is_ok());
-        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e300] {
+        // 1e-4 m pixels; 3 m pixels make a plan 1380 m wide (`bench/fuzz.sh` found a
+        // resolution of 35 m for 0.035 making a world of 8 x 4 km, whose tour grid then
+        // asked for 11.7 GB).
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e300, 1e-4, 3.0] {
             let e = plan(bad, &clean)
                 .err()
                 .map(|e| e.to_string())
