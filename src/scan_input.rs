@@ -60,6 +60,8 @@ pub struct LoadedScans {
     /// The fields every input has (by name, the first input's type), one value per point
     /// of `set`: they go into `segmented.pcd` beside the planes.
     pub channels: Vec<Channel>,
+    /// What was assumed, for the command to print (a sensor position estimated).
+    pub warnings: Vec<String>,
 }
 
 /// Loads every input into one scan set.
@@ -75,13 +77,28 @@ pub fn load_scans(
         } else {
             let cloud = read_cloud(input)?;
             let (pose, points) = (cloud.viewpoint, cloud.len());
-            all_posed &= pose != Isometry3::identity();
-            add_cloud(
-                &mut loaded,
-                cloud,
-                &pose,
-                options.sensor_m.unwrap_or([0.0; 3]),
-            );
+            let posed = pose != Isometry3::identity();
+            all_posed &= posed;
+            let sensor_m = match options.sensor_m {
+                Some(given) => given,
+                None if !posed => match sensor_outside(&cloud.points, cloud.height > 1) {
+                    Some(middle) => {
+                        loaded.warnings.push(format!(
+                            "{}: the cloud frame's origin lies outside the cloud (a cloud in \
+                             world coordinates?); the sensor is taken at the middle of its \
+                             bounds ({:.2}, {:.2}, {:.2}): give --sensor X,Y,Z to set it",
+                            input.display(),
+                            middle[0],
+                            middle[1],
+                            middle[2]
+                        ));
+                        middle
+                    }
+                    None => [0.0; 3],
+                },
+                None => [0.0; 3],
+            };
+            add_cloud(&mut loaded, cloud, &pose, sensor_m);
             loaded.scans.push(LoadedScan {
                 file: input.clone(),
                 stop: None,
@@ -92,6 +109,41 @@ pub fn load_scans(
     }
     loaded.set.up = all_posed.then(Vector3::z);
     Ok(loaded)
+}
+
+/// For an unorganized cloud whose frame's origin lies outside the cloud — beyond the 1st
+/// to 99th percentile of its points along an axis — the middle of those percentiles: a
+/// point inside the room a scan of a room surrounds, where the outline's rays and the
+/// coplanar merge's beams can start. `None` when the origin is inside, as a scanner's own
+/// frame puts it, for an organized cloud (a camera's, whose origin is its apex, outside
+/// the points), or for a cloud of no finite point.
+fn sensor_outside(points: &[[f32; 3]], organized: bool) -> Option<[f64; 3]> {
+    if organized {
+        return None;
+    }
+    let mut middle = [0.0; 3];
+    let mut outside = false;
+    for (axis, m) in middle.iter_mut().enumerate() {
+        let mut v: Vec<f32> = points
+            .iter()
+            .map(|p| p[axis])
+            .filter(|x| x.is_finite())
+            .collect();
+        if v.is_empty() {
+            return None;
+        }
+        let n = v.len();
+        let mut at = |q: usize| {
+            f64::from(
+                *v.select_nth_unstable_by(q * (n - 1) / 100, f32::total_cmp)
+                    .1,
+            )
+        };
+        let (lo, hi) = (at(1), at(99));
+        outside |= !(lo..=hi).contains(&0.0);
+        *m = (lo + hi) / 2.0;
+    }
+    outside.then_some(middle)
 }
 
 /// Whether a path names a sweep index rather than a cloud.

@@ -289,3 +289,101 @@ fn segmented_pcd_keeps_the_inputs_fields() {
     assert_eq!(two.len(), 10_000);
     assert_eq!(two.channels[0].values[4999..5002], [1.0, 0.0, 1.0]);
 }
+
+/// The six faces of a room `size` metres wide, deep and high with its corner at `corner`,
+/// sampled every 5 cm, as an unorganized cloud with no pose (world coordinates).
+fn box_room(corner: [f32; 3], size: [f32; 3]) -> PointCloud {
+    let step = 0.05;
+    let n = |len: f32| (len / step).round() as usize + 1;
+    let mut points = Vec::new();
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for side in [0.0, size[axis]] {
+            for i in 0..n(size[u]) {
+                for j in 0..n(size[v]) {
+                    let mut p = [0.0f32; 3];
+                    p[axis] = side;
+                    p[u] = i as f32 * step;
+                    p[v] = j as f32 * step;
+                    points.push([p[0] + corner[0], p[1] + corner[1], p[2] + corner[2]]);
+                }
+            }
+        }
+    }
+    PointCloud::from_points(points)
+}
+
+/// A cloud in world coordinates, its room far from the origin: the sensor is taken inside
+/// the cloud, with a warning saying so, and the room comes out right; a `--sensor` given
+/// is used as it is, without a warning.
+#[test]
+fn a_cloud_in_world_coordinates_gets_its_sensor_inside_and_a_warning() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cloud = tmp.path().join("world.pcd");
+    let room = box_room([12.0, -7.0, 0.0], [5.0, 4.0, 2.6]);
+    write_pcd(&cloud, &room, PcdEncoding::Binary).expect("write");
+    let out = tmp.path().join("out");
+    let o = hybridmap(&["planes", s(&cloud), "--out", s(&out)]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("world.pcd: the cloud frame's origin lies outside the cloud")
+            && err.contains("(14.50, -5.00, 1.30)"),
+        "{err}"
+    );
+    let planes = common::json(&out.join("planes.json"));
+    let r = &planes["room"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let (w, d) = (
+        f(&r["width"]).max(f(&r["depth"])),
+        f(&r["width"]).min(f(&r["depth"])),
+    );
+    assert!((w - 5.0).abs() < 0.2 && (d - 4.0).abs() < 0.2, "room {r}");
+    assert!(
+        (f(&r["center"][0]) - 14.5).abs() < 0.2 && (f(&r["center"][1]) + 5.0).abs() < 0.2,
+        "room {r}"
+    );
+    // A sensor given is the user's word.
+    let o = hybridmap(&[
+        "planes",
+        s(&cloud),
+        "--sensor",
+        "14,-5,1",
+        "--out",
+        s(&out),
+        "--force",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success() && !err.contains("warning"), "{err}");
+}
+
+/// The shared bobkov office cloud is in world coordinates, its room 0.7 m beside the
+/// origin: with the sensor at the origin the room came out 4.1 x 0.75 m; taken inside the
+/// cloud, it is the office (about 3.5 x 5.3 m of walls seen).
+#[test]
+fn the_bobkov_office_cloud_gets_its_room() {
+    let cloud = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/clouds/bobkov_office_room1_labelled.pcd");
+    if !cloud.is_file() {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED the_bobkov_office_cloud_gets_its_room: {} is absent",
+            cloud.display()
+        );
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("out");
+    let o = hybridmap(&["planes", s(&cloud), "--out", s(&out)]);
+    let err = stderr(&o);
+    assert!(
+        o.status.success() && err.contains("origin lies outside the cloud"),
+        "{err}"
+    );
+    let planes = common::json(&out.join("planes.json"));
+    let r = &planes["room"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let (w, d) = (f(&r["width"]), f(&r["depth"]));
+    assert!(w.min(d) > 3.0 && w.max(d) > 4.5, "room {r}");
+}

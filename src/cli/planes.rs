@@ -77,6 +77,9 @@ pub fn run(args: &Args) -> Result<()> {
     };
     check_replaceable(&args.out, args.force)?;
     let loaded = load_scans(&args.inputs, &options)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
     let set = &loaded.set;
     let load_s = started.elapsed().as_secs_f64();
 
@@ -128,6 +131,17 @@ pub fn run(args: &Args) -> Result<()> {
 /// Prints what the planes are: their labels, up, the room and the scores when evaluated.
 fn print_summary(scans: usize, set: &ScanSet, map: &PlaneMap, evaluation: Option<&Evaluation>) {
     println!("input        {} scans, {} points", scans, set.points.len());
+    // Where the beams were taken to start: the outline's rays and the merge depend on it.
+    if let [only] = set.scans.as_slice() {
+        let s = only.sensor_m;
+        println!("sensor       ({:.2}, {:.2}, {:.2})", s.x, s.y, s.z);
+    } else if let (Some(first), Some(last)) = (set.scans.first(), set.scans.last()) {
+        let (a, b) = (first.sensor_m, last.sensor_m);
+        println!(
+            "sensor       ({:.2}, {:.2}, {:.2}) for the first scan ... ({:.2}, {:.2}, {:.2}) for the last",
+            a.x, a.y, a.z, b.x, b.y, b.z
+        );
+    }
     println!(
         "planes       {} ({} points on planes)",
         map.planes.len(),
