@@ -178,13 +178,14 @@ impl Grid {
             (((hi.x - lo.x) + 1.0) / res).ceil(),
             (((hi.y - lo.y) + 1.0) / res).ceil(),
         );
-        // Checked before anything is sized by it; `!(<=)` also refuses NaN (no rooms).
-        if !(w_cells * h_cells <= cfg.max_planning_cells as f64) {
+        // Checked before anything is sized by it (a world of no rooms has an empty grid).
+        let cells = w_cells * h_cells;
+        if lo.x <= hi.x && cells > cfg.max_planning_cells as f64 {
             return Err(TourError::TooLarge {
                 width_m: hi.x - lo.x,
                 height_m: hi.y - lo.y,
                 resolution_m: res,
-                cells: w_cells * h_cells,
+                cells,
                 limit: cfg.max_planning_cells,
             });
         }
@@ -476,7 +477,7 @@ pub fn plan_tour(
         targets.extend(candidates.iter().map(|&k| stop_cells[k]));
         search.run(&grid, current, cfg, &targets);
         let (cost, parent) = (&search.cost, &search.parent);
-        let (k, next) = next_stop(ordered, &remaining, &cost, &stop_cells)
+        let (k, next) = next_stop(ordered, &remaining, cost, &stop_cells)
             .ok_or_else(|| no_room("the tour".into(), timeline.pose.translation()))?;
         let target = stop_cells[next];
         if !cost[target].is_finite() {

@@ -112,7 +112,7 @@ impl Checker<'_> {
     }
 
     fn coordinate(&mut self, what: &str, v: f64) {
-        if !(v.abs() <= MAX_COORDINATE_M) {
+        if v.is_nan() || v.abs() > MAX_COORDINATE_M {
             self.fail(
                 what.to_string(),
                 format!("{v} m is not within {MAX_COORDINATE_M} m of the origin"),
