@@ -49,12 +49,15 @@ pub fn label_png(
         ImageBuffer::from_raw(width as u32, height as u32, pixels).ok_or_else(|| {
             FormatError::invalid(path, Location::None, "image buffer size mismatch")
         })?;
+    encode_png(path, DynamicImage::ImageLuma16(buffer))
+}
+
+/// An image's PNG bytes; errors name `path`.
+fn encode_png(path: &Path, image: DynamicImage) -> Result<Vec<u8>, FormatError> {
     let mut png = Cursor::new(Vec::new());
-    DynamicImage::ImageLuma16(buffer)
-        .write_to(&mut png, ImageFormat::Png)
-        .map_err(|e| {
-            FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}"))
-        })?;
+    image.write_to(&mut png, ImageFormat::Png).map_err(|e| {
+        FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}"))
+    })?;
     Ok(png.into_inner())
 }
 
@@ -80,13 +83,7 @@ pub fn label_preview_png(
         ImageBuffer::from_raw(width as u32, height as u32, pixels).ok_or_else(|| {
             FormatError::invalid(path, Location::None, "image buffer size mismatch")
         })?;
-    let mut png = Cursor::new(Vec::new());
-    DynamicImage::ImageRgb8(buffer)
-        .write_to(&mut png, ImageFormat::Png)
-        .map_err(|e| {
-            FormatError::invalid(path, Location::None, format!("cannot encode PNG: {e}"))
-        })?;
-    Ok(png.into_inner())
+    encode_png(path, DynamicImage::ImageRgb8(buffer))
 }
 
 /// Reads a label image: `(width, height, labels)`, top row first. 16-bit grey images keep
