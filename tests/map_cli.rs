@@ -213,7 +213,7 @@ fn screenshot_if_chromium(report: &Path, dir: &Path) {
                 .is_ok_and(|o| o.status.success())
         })
     else {
-        eprintln!("no chromium: the report's rendering is not checked");
+        common::say_skipped("no chromium: the report's rendering is not checked");
         return;
     };
     let shot = dir.join("report.png");

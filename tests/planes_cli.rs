@@ -365,12 +365,7 @@ fn the_bobkov_office_cloud_gets_its_room() {
     let cloud = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/clouds/bobkov_office_room1_labelled.pcd");
     if !cloud.is_file() {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED the_bobkov_office_cloud_gets_its_room: {} is absent",
-            cloud.display()
-        );
+        common::say_skipped(&format!("{} is absent", cloud.display()));
         return;
     }
     let tmp = tempfile::tempdir().expect("tempdir");

@@ -10,6 +10,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::{Arc, Mutex, PoisonError, Weak};
 
+/// Says that the running test skips part or all of its checks, and why, where the test
+/// output shows it: `eprintln!` is captured for a passing test, a write to the process's
+/// stderr is not.
+pub fn say_skipped(why: &str) {
+    use std::io::Write;
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a test")
+        .to_string();
+    let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
+}
+
 /// Runs the `hybridmap` binary with `args` and returns its output, whatever its status.
 pub fn hybridmap(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_hybridmap"))
