@@ -27,13 +27,7 @@ pub fn label_png(
     height: usize,
     labels: &[u32],
 ) -> Result<Vec<u8>, FormatError> {
-    if labels.len() != width * height || width == 0 || height == 0 {
-        return Err(FormatError::invalid(
-            path,
-            Location::None,
-            format!("{} labels for a {width} x {height} image", labels.len()),
-        ));
-    }
+    check_size(path, width, height, labels)?;
     let mut pixels = Vec::with_capacity(labels.len());
     for &l in labels {
         let v = u16::try_from(l).map_err(|_| {
@@ -50,6 +44,18 @@ pub fn label_png(
             FormatError::invalid(path, Location::None, "image buffer size mismatch")
         })?;
     encode_png(path, DynamicImage::ImageLuma16(buffer))
+}
+
+/// An error unless `labels` fill a non-empty `width` x `height` image.
+fn check_size(path: &Path, width: usize, height: usize, labels: &[u32]) -> Result<(), FormatError> {
+    if labels.len() != width * height || width == 0 || height == 0 {
+        return Err(FormatError::invalid(
+            path,
+            Location::None,
+            format!("{} labels for a {width} x {height} image", labels.len()),
+        ));
+    }
+    Ok(())
 }
 
 /// An image's PNG bytes; errors name `path`.
@@ -71,13 +77,7 @@ pub fn label_preview_png(
     labels: &[u32],
     colour: impl Fn(u32) -> [u8; 3],
 ) -> Result<Vec<u8>, FormatError> {
-    if labels.len() != width * height || width == 0 || height == 0 {
-        return Err(FormatError::invalid(
-            path,
-            Location::None,
-            format!("{} labels for a {width} x {height} image", labels.len()),
-        ));
-    }
+    check_size(path, width, height, labels)?;
     let pixels: Vec<u8> = labels.iter().flat_map(|&l| colour(l)).collect();
     let buffer: ImageBuffer<Rgb<u8>, Vec<u8>> =
         ImageBuffer::from_raw(width as u32, height as u32, pixels).ok_or_else(|| {
