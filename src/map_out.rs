@@ -95,7 +95,7 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
 }
 
 /// Writes every output into `out` (which must not exist unless `replace`), as a whole
-/// ([`crate::out_dir::write_whole`]).
+/// ([`hybridmap_formats::out_dir::write_whole`]).
 pub fn write_outputs(
     out: &Path,
     replace: bool,
@@ -103,7 +103,7 @@ pub fn write_outputs(
     evaluation: Option<&MapEvaluation>,
     report_html: &str,
 ) -> Result<()> {
-    crate::out_dir::write_whole(out, replace, |staging| {
+    hybridmap_formats::out_dir::write_whole(out, replace, |staging| {
         std::fs::create_dir_all(staging.join("planes"))
             .with_context(|| format!("cannot create {}", staging.display()))?;
         write_all(staging, run, evaluation, report_html)

@@ -35,7 +35,7 @@ pub enum PlanesOutError {
     Format(#[from] FormatError),
     /// The output folder exists, or could not be placed.
     #[error(transparent)]
-    OutDir(#[from] crate::out_dir::OutDirError),
+    OutDir(#[from] hybridmap_formats::out_dir::OutDirError),
 }
 
 /// `planes.json`.
@@ -184,14 +184,14 @@ pub struct ScanOutputs<'a> {
 
 /// Writes every output file of the planes of `input`, and `evaluation.json` when an
 /// evaluation is given, into the folder `out` (which must not exist unless `replace`) as a
-/// whole ([`crate::out_dir::write_whole`]): on failure nothing is left behind.
+/// whole ([`hybridmap_formats::out_dir::write_whole`]): on failure nothing is left behind.
 pub fn write_outputs(
     out: &Path,
     replace: bool,
     input: &ScanOutputs<'_>,
     evaluation: Option<&impl Serialize>,
 ) -> Result<(), PlanesOutError> {
-    crate::out_dir::write_whole(out, replace, |dir| {
+    hybridmap_formats::out_dir::write_whole(out, replace, |dir| {
         write_all(dir, input)?;
         if let Some(e) = evaluation {
             write_atomically(&dir.join("evaluation.json"), |w| {

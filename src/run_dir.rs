@@ -36,7 +36,7 @@ use std::path::{Path, PathBuf};
 pub enum RunDirError {
     /// The output folder exists and replacing it was not asked for, or could not be placed.
     #[error(transparent)]
-    OutDir(#[from] crate::out_dir::OutDirError),
+    OutDir(#[from] hybridmap_formats::out_dir::OutDirError),
     /// A file could not be written or read in its format.
     #[error(transparent)]
     Format(#[from] FormatError),

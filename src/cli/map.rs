@@ -44,7 +44,7 @@ pub fn map_run(
     read: &ReadOptions,
     cfg: &MapConfig,
 ) -> Result<(HybridRun, Option<MapEvaluation>)> {
-    hybridmap::out_dir::check_replaceable(out, replace)?;
+    hybridmap_formats::out_dir::check_replaceable(out, replace)?;
     let t = Instant::now();
     let loaded = run_dir::load(run, read)?;
     let load_s = t.elapsed().as_secs_f64();
@@ -76,7 +76,7 @@ pub fn map_run(
     write_outputs(out, replace, &result, evaluation.as_ref(), &html)?;
     let write_s = t.elapsed().as_secs_f64();
     print_summary(&result, evaluation.as_ref(), [load_s, eval_s, write_s]);
-    println!("wrote        {}", hybridmap::out_dir::contents(out));
+    println!("wrote        {}", hybridmap_formats::out_dir::contents(out));
     println!("report       {}", out.join("report.html").display());
     Ok((result, evaluation))
 }

@@ -1,11 +1,11 @@
 //! `hybridmap planes`: planes from 3D scans, classified, and the room outline.
 
 use anyhow::{Context, Result};
-use hybridmap::out_dir::check_replaceable;
 use hybridmap::planes_out::{OUTPUT_FILES, ScanOutputs, write_outputs};
 use hybridmap::run_dir::load_stop_truth;
 use hybridmap::scan_input::{InputOptions, is_index, load_scans};
 use hybridmap_eval::plane_map::{Evaluation, evaluate};
+use hybridmap_formats::out_dir::check_replaceable;
 use hybridmap_planes::{PlaneLabel, PlaneMap, PlanesConfig, ScanSet, pipeline};
 use std::path::PathBuf;
 use std::time::Instant;

@@ -1,10 +1,10 @@
 //! `hybridmap rooms`: room segmentation of an occupancy map into the topological graph.
 
 use anyhow::Result;
-use hybridmap::out_dir::{check_replaceable, write_whole};
 use hybridmap::topology_out::{
     ROOMS_PREVIEW, read_input_map, rooms_png, rooms_preview_png, topology_json, write_text,
 };
+use hybridmap_formats::out_dir::{check_replaceable, write_whole};
 use hybridmap_formats::write_bytes_atomically;
 use hybridmap_pipeline::occupancy::free_space_of;
 use hybridmap_render::{map_image, topology_svg_over};

@@ -3,9 +3,9 @@
 use super::input::InputArgs;
 use super::progress::Bars;
 use anyhow::Result;
-use hybridmap::out_dir::{check_replaceable, write_whole};
 use hybridmap_formats::carmen::{ReadOptions, read_log};
 use hybridmap_formats::map_server::{write_map, write_png};
+use hybridmap_formats::out_dir::{check_replaceable, write_whole};
 use hybridmap_formats::tum::{StampedPose, write_tum};
 use hybridmap_pipeline::laser_log::range_scans;
 use hybridmap_pipeline::occupancy::occupancy_map;

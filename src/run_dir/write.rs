@@ -104,7 +104,9 @@ pub fn write_run(
     out: &Path,
     force: bool,
 ) -> Result<RunSummary, RunDirError> {
-    crate::out_dir::write_whole(out, force, |staging| write_contents(run, world, staging))?;
+    hybridmap_formats::out_dir::write_whole(out, force, |staging| {
+        write_contents(run, world, staging)
+    })?;
     let points_per_stop = run.stops.iter().map(|s| s.points.len()).collect();
     Ok(RunSummary {
         dir: out.to_path_buf(),

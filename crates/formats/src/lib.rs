@@ -13,6 +13,7 @@ pub mod label_image;
 pub mod lzf;
 pub mod map_server;
 pub mod motion_limits;
+pub mod out_dir;
 pub mod pcd;
 pub mod ply;
 mod scalar;
