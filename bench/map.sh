@@ -6,33 +6,50 @@
 # `map`, and of `demo` (simulate + map) on the default office.
 #
 # Worlds: the embedded office, the office with its people walking (`--people`: how many of
-# the cells people were seen in end up as obstacles), and lab_floor (floor plans extruded
-# into walls have no scan stops, hence no 3D sweeps, and are left out).
+# the cells people were seen in end up as obstacles), lab_floor, and the ten floor plans of
+# ../shared/data/floorplans where that folder exists, each furnished from its
+# `_furnitures.png` variant, segmented into rooms and scanned once per room (their truth
+# rooms are the plan's own segmentation; `map` is timed once on each, as it takes up to a
+# minute on the large ones).
 #
 # Usage: bench/map.sh [RUNS]   (default 3)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-3}
-cargo build --release --quiet
-bin=$PWD/target/release/hybridmap
+[ -n "${HYBRIDMAP_BIN:-}" ] || cargo build --release --quiet   # HYBRIDMAP_BIN: a binary built elsewhere
+bin=${HYBRIDMAP_BIN:-$PWD/target/release/hybridmap}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 median() { sort -n | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 
 worlds=(office office+people lab_floor)
+plans=../shared/data/floorplans
+if [ -d "$plans" ]; then
+  for f in "$plans"/*_furnitures.png; do worlds+=("plan:${f%_furnitures.png}.png"); done
+else
+  echo "SKIPPED the floor plans: no $plans"
+fi
 
 printf "%-13s %-8s %7s %7s %7s %13s %9s %13s %9s %8s %7s %8s\n" \
   world map ATE_cm rooms doors "IoU_min/mean" walls_% tables "height_cm" "time_s" "RSS_MiB" people
 for world in "${worlds[@]}"; do
   name=$world
+  n=$runs
+  case $world in
+    plan:*) name=$(basename "${world#plan:}" .png); name=${name%_scan} ;;
+  esac
   run=$work/run_$name
   case $world in
     *+people) "$bin" simulate --world "${world%+people}" --people --out "$run" --force >/dev/null 2>&1 ;;
+    plan:*)
+      plan=${world#plan:}
+      "$bin" simulate --world "$plan" --plan-furniture "${plan%.png}_furnitures.png" --out "$run" --force >/dev/null 2>&1
+      n=1 ;;
     *) "$bin" simulate --world "$world" --out "$run" --force >/dev/null 2>&1 ;;
   esac
   times=()
-  for _ in $(seq 1 "$runs"); do
+  for _ in $(seq 1 "$n"); do
     /usr/bin/time -f '%e %M' -o "$work/t" "$bin" map "$run" --out "$work/map_$name" --force >"$work/log_$name" 2>/dev/null
     read -r wall rss <"$work/t"
     times+=("$wall")

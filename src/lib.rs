@@ -9,6 +9,7 @@
 //! comparison with the truth in `hybridmap-eval`.
 
 pub mod map_out;
+pub mod plan_world;
 pub mod planes_out;
 pub mod run_dir;
 pub mod scan_input;

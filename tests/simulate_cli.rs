@@ -4,7 +4,8 @@
 mod common;
 
 use common::{
-    Door, Furniture, Room, Row, Waypoint, hybridmap, rooms_in_a_row, s, simulate, stderr,
+    Door, Furniture, PLAN_RESOLUTION_M, Room, Row, Waypoint, generated_plan, hybridmap, json,
+    rooms_in_a_row, s, simulate, stderr, write_grey_png,
 };
 use hybridmap::run_dir::{SweepIndex, read_json};
 use hybridmap_formats::carmen::{LaserKind, ParseMode, read_log};
@@ -212,46 +213,95 @@ fn help_explains_every_option() {
     }
 }
 
+/// A generated plan of rooms in a row is segmented into its rooms, scanned once in each,
+/// furnished from its furnished variant, and mapped end to end by `map`.
 #[test]
-fn a_floor_plan_image_is_extruded_and_toured() {
-    use hybridmap_formats::map_server::{OccupancyMap, write_png};
-    use hybridmap_geometry::Pose2;
-    // 10 m x 6 m at 5 cm: an outer wall and a partition with a 1.5 m gap.
-    let (w, h) = (200, 120);
-    let mut cells = vec![0i8; w * h];
-    for r in 0..h {
-        for c in 0..w {
-            let border = r < 3 || r >= h - 3 || c < 3 || c >= w - 3;
-            let partition = (98..102).contains(&c) && !(40..70).contains(&r);
-            if border || partition {
-                cells[r * w + c] = 100;
+fn a_floor_plan_is_segmented_furnished_toured_and_mapped() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    for seed in 1..=3u64 {
+        let n_rooms = 2 + seed as usize % 2;
+        let plan_px = generated_plan(n_rooms, seed);
+        let plan = tmp.path().join(format!("plan{seed}.png"));
+        let furnished = tmp.path().join(format!("plan{seed}_furnitures.png"));
+        write_grey_png(&plan, plan_px.width, plan_px.height, &plan_px.plain);
+        write_grey_png(&furnished, plan_px.width, plan_px.height, &plan_px.furnished);
+        let run = tmp.path().join(format!("run{seed}"));
+        let o = hybridmap(&[
+            "simulate",
+            "--world",
+            s(&plan),
+            "--plan-furniture",
+            s(&furnished),
+            "--seed",
+            &seed.to_string(),
+            "--out",
+            s(&run),
+        ]);
+        assert!(o.status.success(), "seed {seed}: {}", stderr(&o));
+        // One scan stop in each room, where the truth says the robot stood.
+        let truth: SweepIndex = read_json(&run.join("truth/sweeps.json")).expect("sweeps.json");
+        let mut visited: Vec<usize> = truth
+            .stops
+            .iter()
+            .filter_map(|stop| {
+                let (x, y) = (stop.pose.x, stop.pose.y);
+                plan_px.rooms
+                    .iter()
+                    .position(|r| r[0] < x && x < r[2] && r[1] < y && y < r[3])
+            })
+            .collect();
+        visited.sort_unstable();
+        assert_eq!(visited, (0..n_rooms).collect::<Vec<_>>(), "seed {seed}");
+        // A table and a shelf in every room.
+        let world = json(&run.join("truth/world.json"));
+        let kinds: Vec<&str> = world["furniture"]
+            .as_array()
+            .expect("furniture")
+            .iter()
+            .filter_map(|f| f["kind"].as_str())
+            .collect();
+        for kind in ["table", "shelf"] {
+            let count = kinds.iter().filter(|&&k| k == kind).count();
+            assert_eq!(count, n_rooms, "seed {seed}: {kind} in {kinds:?}");
+        }
+        assert_eq!(world["doors"].as_array().map(Vec::len), Some(n_rooms - 1));
+    }
+    // And `map` takes such a run: every room and door found, against the plan's truth.
+    let out = tmp.path().join("map1");
+    let o = hybridmap(&["map", s(&tmp.path().join("run1")), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let topology = &json(&out.join("evaluation.json"))["topology"];
+    let n_rooms = 3;
+    assert_eq!(topology["rooms_found"].as_u64(), Some(n_rooms), "{topology}");
+    assert_eq!(topology["doors_found"].as_u64(), Some(n_rooms - 1), "{topology}");
+}
+
+/// A plan whose rooms the robot cannot all reach is toured where it can go, with a warning
+/// naming each room left out.
+#[test]
+fn rooms_out_of_reach_are_left_out_with_a_warning() {
+    let mut plan_px = generated_plan(2, 7);
+    // Close the door between the two rooms: a wall with no gap.
+    let [_, _, x1, _] = plan_px.rooms[0];
+    let c = (x1 / PLAN_RESOLUTION_M).round() as usize;
+    for r in 0..plan_px.height {
+        for k in c..c + 2 {
+            let v = &mut plan_px.plain[r * plan_px.width + k];
+            if *v == 255 {
+                *v = 0;
             }
         }
     }
-    let map = OccupancyMap {
-        width: w,
-        height: h,
-        resolution_m: 0.05,
-        origin: Pose2::IDENTITY,
-        cells,
-    };
     let tmp = tempfile::tempdir().expect("tempdir");
-    let plan = tmp.path().join("plan.png");
-    write_png(&plan, &map).expect("png");
-    let out = tmp.path().join("run");
-    let o = hybridmap(&["simulate", "--world", s(&plan), "--out", s(&out)]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let truth = read_tum(&out.join("truth/trajectory.tum"), &Default::default()).expect("truth");
-    let xs: Vec<f64> = truth.iter().map(|p| p.pose.translation.vector.x).collect();
-    // The tour reaches both halves of the plan.
-    assert!(
-        xs.iter().any(|&x| x < 4.0) && xs.iter().any(|&x| x > 6.0),
-        "x from {:?} to {:?}",
-        xs.first(),
-        xs.last()
-    );
-    let index: SweepIndex = read_json(&out.join("sweeps.json")).expect("sweeps.json");
-    assert!(index.stops.is_empty());
+    let plan = tmp.path().join("closed.png");
+    write_grey_png(&plan, plan_px.width, plan_px.height, &plan_px.plain);
+    let run = tmp.path().join("run");
+    let o = hybridmap(&["simulate", "--world", s(&plan), "--out", s(&run)]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("left out of the tour: room").count(), 1, "{err}");
+    let index: SweepIndex = read_json(&run.join("sweeps.json")).expect("sweeps.json");
+    assert_eq!(index.stops.len(), 1);
 }
 
 /// The help names every embedded world, an unknown one is an error listing them, and no

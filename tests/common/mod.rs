@@ -268,3 +268,101 @@ impl SharedRun {
         shared
     }
 }
+
+/// A generated floor plan: rooms side by side behind an outer wall, doors in the walls
+/// between them, unknown space around, and a furnished variant.
+pub struct GeneratedPlan {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// The plain plan, top row first: 0 wall, 205 unknown, 255 free.
+    pub plain: Vec<u8>,
+    /// The same with furniture drawn in as a planar laser sees it (table legs as dots,
+    /// shelves as solid bars).
+    pub furnished: Vec<u8>,
+    /// Each room's free rectangle `[x0, y0, x1, y1]`, metres from the lower-left corner.
+    pub rooms: Vec<[f64; 4]>,
+}
+
+/// Pixel size of [`generated_plan`], metres.
+pub const PLAN_RESOLUTION_M: f64 = 0.05;
+
+/// A plan of `rooms` rooms of random widths (3-5 m) and one random depth (3.5-5 m), walls
+/// 0.1 m thick, a door of 0.9-1.2 m at a random place in each wall between two rooms, and
+/// in each room a table (four legs, 1.4 x 0.7 m) at a random place and a shelf along the
+/// lower wall; the same `seed`, the same plan.
+pub fn generated_plan(rooms: usize, seed: u64) -> GeneratedPlan {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let res = PLAN_RESOLUTION_M;
+    let px = |m: f64| (m / res).round() as usize;
+    let (margin, wall) = (10, 2);
+    let depth = px(rng.random_range(3.5..5.0));
+    let widths: Vec<usize> = (0..rooms).map(|_| px(rng.random_range(3.0..5.0))).collect();
+    let width = 2 * margin + wall + widths.iter().map(|w| w + wall).sum::<usize>();
+    let height = 2 * margin + 2 * wall + depth;
+    // Drawn with rows from the bottom, flipped at the end.
+    let mut grid = vec![205u8; width * height];
+    let set = |grid: &mut Vec<u8>, c0: usize, r0: usize, c1: usize, r1: usize, v: u8| {
+        for r in r0..r1 {
+            for c in c0..c1 {
+                grid[r * width + c] = v;
+            }
+        }
+    };
+    let (x0, y0) = (margin, margin);
+    set(&mut grid, x0, y0, width - margin, height - margin, 0);
+    let mut out_rooms = Vec::new();
+    let mut c = x0 + wall;
+    let (r0, r1) = (y0 + wall, y0 + wall + depth);
+    for (k, &w) in widths.iter().enumerate() {
+        set(&mut grid, c, r0, c + w, r1, 255);
+        out_rooms.push([
+            c as f64 * res,
+            r0 as f64 * res,
+            (c + w) as f64 * res,
+            r1 as f64 * res,
+        ]);
+        if k + 1 < widths.len() {
+            let door = px(rng.random_range(0.9..1.2));
+            let at = rng.random_range(r0 + 10..r1 - 10 - door);
+            set(&mut grid, c + w, at, c + w + wall, at + door, 255);
+        }
+        c += w + wall;
+    }
+    let mut furnished = grid.clone();
+    for room in &out_rooms {
+        let [rx0, ry0, rx1, ry1] = room.map(px);
+        // A shelf of 1.2 x 0.35 m along the lower wall, 0.4 m from the left one.
+        set(&mut furnished, rx0 + 8, ry0, rx0 + 32, ry0 + 7, 100);
+        // A table's four legs of 0.1 m, clear of the shelf and the walls.
+        let (tw, td) = (px(1.4), px(0.7));
+        let tc = rng.random_range(rx0 + 10..rx1 - 10 - tw);
+        let tr = rng.random_range(ry0 + 20..ry1 - 10 - td);
+        for (lc, lr) in [(tc, tr), (tc + tw - 2, tr), (tc, tr + td - 2), (tc + tw - 2, tr + td - 2)] {
+            set(&mut furnished, lc, lr, lc + 2, lr + 2, 100);
+        }
+    }
+    let flip = |g: &[u8]| -> Vec<u8> {
+        (0..height)
+            .rev()
+            .flat_map(|r| g[r * width..(r + 1) * width].iter().copied())
+            .collect()
+    };
+    GeneratedPlan {
+        width,
+        height,
+        plain: flip(&grid),
+        furnished: flip(&furnished),
+        rooms: out_rooms,
+    }
+}
+
+/// Writes grey `pixels` (top row first) as a PNG.
+pub fn write_grey_png(path: &Path, width: usize, height: usize, pixels: &[u8]) {
+    image::GrayImage::from_raw(width as u32, height as u32, pixels.to_vec())
+        .expect("pixels fill the image")
+        .save(path)
+        .expect("write png");
+}

@@ -1,8 +1,11 @@
 //! The tour: scan stops in every room, the shortest safe paths between them, and the
 //! timing of a differential-drive robot that turns in place and drives straight.
 
+mod grid;
+
 use crate::config::MotionConfig;
-use hybridmap_geometry::{Point2, Pose2, angle_diff, squared_distance_transform};
+use grid::{Grid, traversable_components};
+use hybridmap_geometry::{Point2, Pose2, angle_diff};
 use hybridmap_world::World;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -109,6 +112,9 @@ pub struct Tour {
     pub duration_s: f64,
     /// Length driven, metres.
     pub length_m: f64,
+    /// The rooms left out, each with why (only where the world allows it, see
+    /// `World::from_floor_plan`).
+    pub skipped_rooms: Vec<String>,
 }
 
 impl Tour {
@@ -147,131 +153,6 @@ impl Tour {
             }
             Motion::Scan { pose, .. } | Motion::Rest { pose } => (pose, 0.0, 0.0),
         }
-    }
-}
-
-/// A grid over the world's plan: clearance to the nearest obstacle in every cell.
-struct Grid {
-    x0: f64,
-    y0: f64,
-    res: f64,
-    w: usize,
-    h: usize,
-    clearance_m: Vec<f64>,
-}
-
-impl Grid {
-    fn build(world: &World, cfg: &MotionConfig) -> Result<Grid, TourError> {
-        let res = cfg.planning_resolution_m.max(0.01);
-        let (mut lo, mut hi) = (
-            Point2::new(f64::INFINITY, f64::INFINITY),
-            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-        );
-        for r in &world.rooms {
-            if let Some((a, b)) = r.polygon.bounds() {
-                lo = Point2::new(lo.x.min(a.x), lo.y.min(a.y));
-                hi = Point2::new(hi.x.max(b.x), hi.y.max(b.y));
-            }
-        }
-        let (x0, y0) = (lo.x - 0.5, lo.y - 0.5);
-        let (w_cells, h_cells) = (
-            (((hi.x - lo.x) + 1.0) / res).ceil(),
-            (((hi.y - lo.y) + 1.0) / res).ceil(),
-        );
-        // Checked before anything is sized by it (a world of no rooms has an empty grid).
-        let cells = w_cells * h_cells;
-        if lo.x <= hi.x && cells > cfg.max_planning_cells as f64 {
-            return Err(TourError::TooLarge {
-                width_m: hi.x - lo.x,
-                height_m: hi.y - lo.y,
-                resolution_m: res,
-                cells,
-                limit: cfg.max_planning_cells,
-            });
-        }
-        let (w, h) = (w_cells as usize, h_cells as usize);
-        let mut free = vec![false; w * h];
-        for (i, f) in free.iter_mut().enumerate() {
-            let p = Point2::new(
-                x0 + (i % w) as f64 * res + res / 2.0,
-                y0 + (i / w) as f64 * res + res / 2.0,
-            );
-            *f = world.rooms.iter().any(|r| r.polygon.contains(&p));
-        }
-        for o in &world.obstacles {
-            if o.z_min_m >= world.floor_z_m + cfg.robot_height_m {
-                continue;
-            }
-            let Some((a, b)) = o.footprint.bounds() else {
-                continue;
-            };
-            let c0 = (((a.x - x0) / res).floor().max(0.0) as usize).min(w);
-            let c1 = (((b.x - x0) / res).ceil().max(0.0) as usize).min(w);
-            let r0 = (((a.y - y0) / res).floor().max(0.0) as usize).min(h);
-            let r1 = (((b.y - y0) / res).ceil().max(0.0) as usize).min(h);
-            for r in r0..r1 {
-                for c in c0..c1 {
-                    let p = Point2::new(
-                        x0 + c as f64 * res + res / 2.0,
-                        y0 + r as f64 * res + res / 2.0,
-                    );
-                    if o.footprint.contains(&p) {
-                        free[r * w + c] = false;
-                    }
-                }
-            }
-        }
-        let clearance_m = squared_distance_transform(&free, w, h)
-            .into_iter()
-            .map(|d2| d2.sqrt() * res)
-            .collect();
-        Ok(Grid {
-            x0,
-            y0,
-            res,
-            w,
-            h,
-            clearance_m,
-        })
-    }
-
-    fn cell(&self, p: &Point2) -> Option<usize> {
-        let c = ((p.x - self.x0) / self.res).floor();
-        let r = ((p.y - self.y0) / self.res).floor();
-        (c >= 0.0 && r >= 0.0 && (c as usize) < self.w && (r as usize) < self.h)
-            .then(|| r as usize * self.w + c as usize)
-    }
-
-    fn center(&self, i: usize) -> Point2 {
-        Point2::new(
-            self.x0 + (i % self.w) as f64 * self.res + self.res / 2.0,
-            self.y0 + (i / self.w) as f64 * self.res + self.res / 2.0,
-        )
-    }
-
-    /// The traversable cell nearest to `p` within `radius_m`.
-    fn nearest_traversable(&self, p: &Point2, min_clearance: f64, search_m: f64) -> Option<usize> {
-        let k = (search_m / self.res).ceil() as i64;
-        let here = self.cell(p)?;
-        let (hc, hr) = ((here % self.w) as i64, (here / self.w) as i64);
-        let mut best: Option<(f64, usize)> = None;
-        for dr in -k..=k {
-            for dc in -k..=k {
-                let (c, r) = (hc + dc, hr + dr);
-                if c < 0 || r < 0 || c as usize >= self.w || r as usize >= self.h {
-                    continue;
-                }
-                let i = r as usize * self.w + c as usize;
-                let d = (self.center(i) - p).norm();
-                if self.clearance_m[i] >= min_clearance
-                    && d <= search_m
-                    && best.is_none_or(|(bd, _)| d < bd)
-                {
-                    best = Some((d, i));
-                }
-            }
-        }
-        best.map(|(_, i)| i)
     }
 }
 
@@ -428,7 +309,11 @@ pub fn plan_tour(
 ) -> Result<Tour, TourError> {
     let grid = Grid::build(world, cfg)?;
     let radius = cfg.robot_radius_m;
-    let stops = stops(world, &grid, cfg)?;
+    let mut skipped_rooms = Vec::new();
+    let mut stops = stops(world, &grid, cfg, &mut skipped_rooms)?;
+    if world.from_floor_plan {
+        keep_reachable(&grid, world, cfg, &mut stops, &mut skipped_rooms);
+    }
     let ordered = !world.tour.is_empty();
     let start_pose = world.start.unwrap_or_else(|| {
         stops
@@ -527,8 +412,61 @@ pub fn plan_tour(
         stops: tour_stops,
         duration_s: timeline.t,
         length_m: timeline.length_m,
+        skipped_rooms,
     })
 }
+
+/// Keeps the stops the robot can reach from where the most of them can be reached (from the
+/// world's start, if it has one), moving the others to `skipped`.
+fn keep_reachable(
+    grid: &Grid,
+    world: &World,
+    cfg: &MotionConfig,
+    stops: &mut Vec<Stop>,
+    skipped: &mut Vec<String>,
+) {
+    let radius = cfg.robot_radius_m;
+    let component = traversable_components(grid, radius);
+    let component_of = |p: &Point2, search_m: f64| {
+        grid.nearest_traversable(p, radius, search_m)
+            .map(|i| component[i])
+    };
+    let of_stops: Vec<Option<u32>> = stops.iter().map(|s| component_of(&s.at, 0.75)).collect();
+    let chosen = match world.start {
+        Some(start) => component_of(&start.translation(), 0.5),
+        None => {
+            let mut counts: Vec<(u32, usize)> = Vec::new();
+            for c in of_stops.iter().flatten() {
+                match counts.iter_mut().find(|(k, _)| k == c) {
+                    Some((_, n)) => *n += 1,
+                    None => counts.push((*c, 1)),
+                }
+            }
+            // The most stops; the first such component on a tie.
+            counts
+                .iter()
+                .fold(None, |best: Option<(u32, usize)>, &(c, n)| match best {
+                    Some((_, bn)) if bn >= n => best,
+                    _ => Some((c, n)),
+                })
+                .map(|(c, _)| c)
+        }
+    };
+    let mut kept = Vec::new();
+    for (stop, c) in stops.drain(..).zip(of_stops) {
+        if c.is_some() && c == chosen {
+            kept.push(stop);
+        } else {
+            skipped.push(format!(
+                "room '{}': its stop ({:.2}, {:.2}) cannot be reached from the tour's start \
+                 by a robot of radius {radius} m",
+                stop.name, stop.at.x, stop.at.y
+            ));
+        }
+    }
+    *stops = kept;
+}
+
 
 /// A place the tour visits.
 struct Stop {
@@ -544,7 +482,13 @@ struct Stop {
 
 /// The places to visit: the world's explicit waypoints, or else waypoints covering the free
 /// space where the world asks for coverage, or else the scan stops of every room.
-fn stops(world: &World, grid: &Grid, cfg: &MotionConfig) -> Result<Vec<Stop>, TourError> {
+/// Rooms left out where the world allows it are added to `skipped`, with why.
+fn stops(
+    world: &World,
+    grid: &Grid,
+    cfg: &MotionConfig,
+    skipped: &mut Vec<String>,
+) -> Result<Vec<Stop>, TourError> {
     let mut stops: Vec<Stop> = Vec::new();
     if !world.tour.is_empty() {
         for (p, scan) in &world.tour {
@@ -573,12 +517,16 @@ fn stops(world: &World, grid: &Grid, cfg: &MotionConfig) -> Result<Vec<Stop>, To
     } else {
         for room in &world.rooms {
             if room.scan_stops.is_empty() {
-                stops.push(Stop {
-                    room: room.id,
-                    name: room.name.clone(),
-                    at: auto_stop(grid, room, cfg.robot_radius_m)?,
-                    scan: true,
-                });
+                match auto_stop(grid, room, cfg.robot_radius_m) {
+                    Ok(at) => stops.push(Stop {
+                        room: room.id,
+                        name: room.name.clone(),
+                        at,
+                        scan: true,
+                    }),
+                    Err(e) if world.from_floor_plan => skipped.push(e.to_string()),
+                    Err(e) => return Err(e),
+                }
             } else {
                 stops.extend(room.scan_stops.iter().map(|p| Stop {
                     room: room.id,

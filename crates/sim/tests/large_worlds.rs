@@ -15,8 +15,9 @@ fn a_world_too_large_for_the_planning_grid_is_an_error() {
         pixels: &pixels,
         resolution_m: 2.0,
         free_threshold: 250,
+        furnished: None,
     };
-    let world = world_from_floor_plan("town", &plan, 2.5).expect("a world of 400 x 200 m");
+    let world = world_from_floor_plan("town", &plan, None, 2.5).expect("a world of 400 x 200 m");
     let started = std::time::Instant::now();
     let e = simulate(&world, &SimConfig::default(), &NoProgress).expect_err("too large");
     assert!(started.elapsed().as_secs_f64() < 5.0);

@@ -133,6 +133,11 @@ pub struct World {
     /// Where set, the tour covers the free space with waypoints this far apart (no scan
     /// stops) instead of visiting rooms: for worlds made from floor plans.
     pub coverage_spacing_m: Option<f64>,
+    /// Made from a floor plan: its obstacles bound the free space (the rooms, segmented from
+    /// the plan, need not cover it), and the tour leaves out the rooms it cannot reach
+    /// (behind doors too narrow for the robot) instead of failing, as it does for a world
+    /// file.
+    pub from_floor_plan: bool,
     /// Lowest floor, metres.
     pub floor_z_m: f64,
     /// Highest ceiling, metres.
@@ -180,6 +185,7 @@ impl World {
         Ok(World {
             tour,
             coverage_spacing_m: None,
+            from_floor_plan: false,
             name: desc.name.clone(),
             rooms,
             doors,
@@ -405,7 +411,13 @@ fn furniture(
         }
         let pose = Pose2::new(at.x, at.y, f.yaw_deg.to_radians());
         for part in furniture::parts(f, i, room.ceiling_z_m - room.floor_z_m) {
-            builder.add_box(&part, &pose, room, i);
+            builder.add_box(
+                &part,
+                &pose,
+                Some(room.id),
+                (room.floor_z_m, room.ceiling_z_m),
+                i,
+            );
         }
         furniture.push(Furniture {
             kind: f.kind,
@@ -475,11 +487,12 @@ fn tour(
     Ok(tour)
 }
 
+/// Gathers the surfaces, their triangles and the obstacles of a world as they are made.
 #[derive(Default)]
-struct Builder {
-    surfaces: Vec<Surface>,
-    triangles: Vec<Triangle>,
-    obstacles: Vec<Obstacle>,
+pub(crate) struct Builder {
+    pub(crate) surfaces: Vec<Surface>,
+    pub(crate) triangles: Vec<Triangle>,
+    pub(crate) obstacles: Vec<Obstacle>,
 }
 
 impl Builder {
@@ -552,7 +565,9 @@ impl Builder {
         }
     }
 
-    fn add(&mut self, face: Face, furniture: Option<usize>) {
+    /// Adds a face as a surface (of the piece of furniture `furniture`, if any); a face of
+    /// no area is left out.
+    pub(crate) fn add(&mut self, face: Face, furniture: Option<usize>) {
         let id = self.surfaces.len() as u32;
         let Some(plane) = face
             .polygon
@@ -581,10 +596,19 @@ impl Builder {
         });
     }
 
-    fn add_box(&mut self, part: &BoxPart, world_from_furniture: &Pose2, room: &Room, index: usize) {
+    /// Adds the faces and the obstacle of one box of the furniture `index`, standing in
+    /// `room` whose floor and ceiling are at `(floor_z_m, ceiling_z_m)`.
+    pub(crate) fn add_box(
+        &mut self,
+        part: &BoxPart,
+        world_from_furniture: &Pose2,
+        room: Option<u32>,
+        (floor_z_m, ceiling_z_m): (f64, f64),
+        index: usize,
+    ) {
         let [x0, y0, z0] = part.min;
         let [x1, y1, z1] = part.max;
-        let (z0, z1) = (z0 + room.floor_z_m, z1 + room.floor_z_m);
+        let (z0, z1) = (z0 + floor_z_m, z1 + floor_z_m);
         let corner = |x: f64, y: f64, z: f64| {
             let p = world_from_furniture.transform_point(Point2::new(x, y));
             Point3::new(p.x, p.y, z)
@@ -636,7 +660,7 @@ impl Builder {
             ),
         ];
         // Faces resting on the floor or touching the ceiling are never seen.
-        if z0 > room.floor_z_m + 1e-9 {
+        if z0 > floor_z_m + 1e-9 {
             faces.push((
                 [
                     corner(x0, y0, z0),
@@ -648,7 +672,7 @@ impl Builder {
                 SurfaceLabel::Other,
             ));
         }
-        if z1 < room.ceiling_z_m - 1e-9 {
+        if z1 < ceiling_z_m - 1e-9 {
             faces.push((
                 [
                     corner(x0, y0, z1),
@@ -661,10 +685,7 @@ impl Builder {
             ));
         }
         for (corners, normal, label) in faces {
-            self.add(
-                quad_face(corners, normal, label, Some(room.id)),
-                Some(index),
-            );
+            self.add(quad_face(corners, normal, label, room), Some(index));
         }
         self.obstacles.push(Obstacle {
             footprint: Polygon2::new(vec![

@@ -1,17 +1,21 @@
 //! Worlds from floor-plan images: every non-free pixel becomes a solid from floor to ceiling.
 //!
 //! Solid pixels are merged into rectangles (runs along rows, then equal runs down the rows),
-//! each an upright box whose four sides are wall surfaces. The whole image is one room. Such a
-//! world has no doors or furniture; it serves to drive the robot through real building layouts.
+//! each an upright box whose four sides are wall surfaces. The rooms and doors come from a
+//! [`PlanLayout`] (the plan's room segmentation) or, without one, the whole image is one
+//! room; a furnished variant of the plan adds furniture ([`crate::plan_furniture`]).
 
-use crate::build::{Obstacle, Room, Triangle, World};
+use crate::build::{Builder, Door, Furniture, Obstacle, Room, World};
 use crate::description::WorldError;
-use crate::surface::{Surface, SurfaceLabel};
-use crate::walls::{newell_normal, orient, quad_triangles};
-use hybridmap_geometry::{Plane, Point3, Polygon2, Vector3};
+use crate::furniture::parts;
+use crate::plan_furniture::plan_furniture;
+use crate::surface::SurfaceLabel;
+use crate::walls::quad_face;
+use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2, Segment2, Vector3};
 
 /// A floor plan: `width x height` grey pixels, top row first; values of at least
 /// `free_threshold` are free, all others solid.
+#[derive(Debug, Clone, Copy)]
 pub struct FloorPlan<'a> {
     /// Columns.
     pub width: usize,
@@ -23,6 +27,9 @@ pub struct FloorPlan<'a> {
     pub resolution_m: f64,
     /// Pixels at or above this are free.
     pub free_threshold: u8,
+    /// The same plan with furniture drawn in, if any: its pixels solid where `pixels` are
+    /// free are furniture.
+    pub furnished: Option<&'a [u8]>,
 }
 
 /// The most solid rectangles a plan may give: each becomes four wall surfaces, eight
@@ -94,10 +101,11 @@ fn checked_rectangles(
             format!("a pixel must be from 1 mm to 100 m wide, not {res} m"),
         ));
     }
-    if !(ceiling_z_m > 0.0 && ceiling_z_m <= 100.0) {
+    // At least 0.5 m, as a room of a world file.
+    if !(0.5..=100.0).contains(&ceiling_z_m) {
         return Err(invalid(
             "ceiling",
-            format!("the ceiling must be more than 0 and at most 100 m high, not {ceiling_z_m} m"),
+            format!("the ceiling must be from 0.5 to 100 m high, not {ceiling_z_m} m"),
         ));
     }
     if plan.width == 0 || plan.height == 0 {
@@ -130,6 +138,19 @@ fn checked_rectangles(
             ),
         ));
     }
+    if let Some(furnished) = plan.furnished {
+        if furnished.len() != plan.pixels.len() {
+            return Err(invalid(
+                "furnished pixels",
+                format!(
+                    "{} pixels in the furnished plan for a plan of {} x {}",
+                    furnished.len(),
+                    plan.width,
+                    plan.height
+                ),
+            ));
+        }
+    }
     rectangles(plan, MAX_SOLID_RECTANGLES).ok_or_else(|| {
         invalid(
             "pixels",
@@ -141,42 +162,73 @@ fn checked_rectangles(
     })
 }
 
-/// Builds the world of a floor plan, `ceiling_z_m` high. An error when the pixel size is not
-/// from 1 mm to 100 m, the ceiling not a positive height of at most 100 m, the plan is empty,
-/// its pixels do not fill it, or the plan gives more than [`MAX_SOLID_RECTANGLES`].
+/// Checks a floor plan as [`world_from_floor_plan`] does, without building its world: for a
+/// caller that segments the plan first.
+pub fn check_floor_plan(name: &str, plan: &FloorPlan, ceiling_z_m: f64) -> Result<(), WorldError> {
+    checked_rectangles(name, plan, ceiling_z_m).map(|_| ())
+}
+
+/// The rooms and doors of a floor plan, found by segmenting it (the world crate takes them
+/// as given: room segmentation is the topology stage's).
+#[derive(Debug, Clone, Default)]
+pub struct PlanLayout {
+    /// The rooms, ids 1.. in order.
+    pub rooms: Vec<PlanRoom>,
+    /// The doors between them.
+    pub doors: Vec<PlanDoor>,
+}
+
+/// A room of a floor plan.
+#[derive(Debug, Clone)]
+pub struct PlanRoom {
+    /// Its name.
+    pub name: String,
+    /// Its outline in plan, metres.
+    pub outline: Polygon2,
+}
+
+/// A door of a floor plan: an opening between two rooms.
+#[derive(Debug, Clone)]
+pub struct PlanDoor {
+    /// Across the passage, metres.
+    pub segment: Segment2,
+    /// Free width, metres.
+    pub width_m: f64,
+    /// The two rooms' ids.
+    pub rooms: [u32; 2],
+}
+
+/// Builds the world of a floor plan, `ceiling_z_m` high: every solid pixel is a wall from
+/// floor to ceiling, the pixels solid only in `plan.furnished` are furniture
+/// ([`plan_furniture`](crate::plan_furniture)). With a `layout`, its rooms each get a scan
+/// stop in their most open place; without, the plan is one room the tour covers with
+/// waypoints 5 m apart, scanning nowhere. An error when the pixel size is not from 1 mm to
+/// 100 m, the ceiling not from 0.5 to 100 m high, the plan is empty, its pixels
+/// (or the furnished image's) do not fill it, or it gives more than [`MAX_SOLID_RECTANGLES`].
 pub fn world_from_floor_plan(
     name: &str,
     plan: &FloorPlan,
+    layout: Option<&PlanLayout>,
     ceiling_z_m: f64,
 ) -> Result<World, WorldError> {
     let rectangles = checked_rectangles(name, plan, ceiling_z_m)?;
     let res = plan.resolution_m;
     let (w_m, h_m) = (plan.width as f64 * res, plan.height as f64 * res);
-    let mut surfaces: Vec<Surface> = Vec::new();
-    let mut triangles = Vec::new();
-    let mut obstacles = Vec::new();
-    let mut add =
-        |polygon: Vec<Point3>, normal: Vector3, label: SurfaceLabel, tris: Vec<[Point3; 3]>| {
-            let id = surfaces.len() as u32;
-            let Some(plane) = Plane::from_point_normal(&polygon[0], &normal) else {
-                return;
-            };
-            let polygon = orient(polygon, &normal);
-            let area_m2 = newell_normal(&polygon).norm() / 2.0;
-            triangles.extend(tris.into_iter().map(|vertices| Triangle {
-                vertices,
-                surface: id,
-            }));
-            surfaces.push(Surface {
-                id,
-                plane,
-                polygon,
-                label,
-                room: Some(1),
-                furniture: None,
-                area_m2,
-            });
-        };
+    let whole = Polygon2::rectangle(0.0, 0.0, w_m, h_m);
+    let rooms: Vec<Room> = match layout {
+        Some(layout) => layout
+            .rooms
+            .iter()
+            .enumerate()
+            .map(|(i, r)| plan_room(i as u32 + 1, &r.name, "room", r.outline.clone(), ceiling_z_m))
+            .collect(),
+        None => vec![plan_room(1, "floor", "floor_plan", whole.clone(), ceiling_z_m)],
+    };
+    let room_of = |p: &Point2| match layout {
+        Some(_) => rooms.iter().find(|r| r.polygon.contains(p)).map(|r| r.id),
+        None => Some(1),
+    };
+    let mut builder = Builder::default();
     for (z, n, label) in [
         (0.0, 1.0, SurfaceLabel::Floor),
         (ceiling_z_m, -1.0, SurfaceLabel::Ceiling),
@@ -187,12 +239,8 @@ pub fn world_from_floor_plan(
             Point3::new(w_m, h_m, z),
             Point3::new(0.0, h_m, z),
         ];
-        add(
-            c.to_vec(),
-            Vector3::z() * n,
-            label,
-            quad_triangles(c).to_vec(),
-        );
+        let room = if layout.is_some() { None } else { Some(1) };
+        builder.add(quad_face(c, Vector3::z() * n, label, room), None);
     }
     for (c0, r0, c1, r1) in rectangles {
         let (x0, y0, x1, y1) = (
@@ -208,48 +256,105 @@ pub fn world_from_floor_plan(
             ((x0, y1), (x0, y0), Vector3::new(-1.0, 0.0, 0.0)),
         ];
         for ((ax, ay), (bx, by), normal) in sides {
+            // The room a face looks into: the one just in front of its middle.
+            let front = Point2::new(
+                (ax + bx) / 2.0 + normal.x * res / 2.0,
+                (ay + by) / 2.0 + normal.y * res / 2.0,
+            );
             let c = [
                 Point3::new(ax, ay, 0.0),
                 Point3::new(bx, by, 0.0),
                 Point3::new(bx, by, ceiling_z_m),
                 Point3::new(ax, ay, ceiling_z_m),
             ];
-            add(
-                c.to_vec(),
-                normal,
-                SurfaceLabel::Wall,
-                quad_triangles(c).to_vec(),
-            );
+            builder.add(quad_face(c, normal, SurfaceLabel::Wall, room_of(&front)), None);
         }
-        obstacles.push(Obstacle {
+        builder.obstacles.push(Obstacle {
             footprint: Polygon2::rectangle(x0, y0, x1, y1),
             z_min_m: 0.0,
             z_max_m: ceiling_z_m,
         });
     }
+    let furniture = add_furniture(&mut builder, plan, &room_of, ceiling_z_m);
+    let doors = layout.map_or_else(Vec::new, |layout| {
+        layout
+            .doors
+            .iter()
+            .enumerate()
+            .map(|(i, d)| Door {
+                id: i as u32 + 1,
+                segment: d.segment,
+                width_m: d.width_m,
+                height_m: ceiling_z_m,
+                is_opening: true,
+                rooms: d.rooms,
+            })
+            .collect()
+    });
     Ok(World {
         name: name.to_string(),
-        rooms: vec![Room {
-            id: 1,
-            name: "floor".into(),
-            kind: "floor_plan".into(),
-            polygon: Polygon2::rectangle(0.0, 0.0, w_m, h_m),
-            floor_z_m: 0.0,
-            ceiling_z_m,
-            scan_stops: Vec::new(),
-        }],
-        doors: Vec::new(),
-        surfaces,
-        triangles,
-        obstacles,
-        furniture: Vec::new(),
+        rooms,
+        doors,
+        surfaces: builder.surfaces,
+        triangles: builder.triangles,
+        obstacles: builder.obstacles,
+        furniture,
         people: Vec::new(),
         start: None,
         tour: Vec::new(),
-        coverage_spacing_m: Some(5.0),
+        coverage_spacing_m: if layout.is_some() { None } else { Some(5.0) },
+        from_floor_plan: true,
         floor_z_m: 0.0,
         ceiling_z_m,
     })
+}
+
+/// Adds the furniture of a furnished plan (none without a furnished image) to `builder`,
+/// each piece in the room `room_of` its center.
+fn add_furniture(
+    builder: &mut Builder,
+    plan: &FloorPlan,
+    room_of: &dyn Fn(&Point2) -> Option<u32>,
+    ceiling_z_m: f64,
+) -> Vec<Furniture> {
+    let Some(furnished) = plan.furnished else {
+        return Vec::new();
+    };
+    let pieces = plan_furniture(
+        plan.width,
+        plan.height,
+        plan.pixels,
+        furnished,
+        plan.resolution_m,
+        plan.free_threshold,
+    );
+    let mut furniture = Vec::new();
+    for (i, piece) in pieces.iter().enumerate() {
+        let pose = Pose2::new(piece.at[0], piece.at[1], piece.yaw_deg.to_radians());
+        let room = room_of(&pose.translation());
+        for part in parts(piece, i, ceiling_z_m) {
+            builder.add_box(&part, &pose, room, (0.0, ceiling_z_m), i);
+        }
+        furniture.push(Furniture {
+            kind: piece.kind,
+            world_from_furniture: pose,
+            room,
+        });
+    }
+    furniture
+}
+
+/// A room of a plan world, from floor to `ceiling_z_m`, its scan stop left to the tour.
+fn plan_room(id: u32, name: &str, kind: &str, polygon: Polygon2, ceiling_z_m: f64) -> Room {
+    Room {
+        id,
+        name: name.to_string(),
+        kind: kind.to_string(),
+        polygon,
+        floor_z_m: 0.0,
+        ceiling_z_m,
+        scan_stops: Vec::new(),
+    }
 }
 
 #[cfg(test)]
@@ -276,6 +381,7 @@ mod tests {
             pixels: &px,
             resolution_m: 0.5,
             free_threshold: 250,
+            furnished: None,
         };
         let rects = rectangles(&plan, 100).expect("few rectangles");
         let area: usize = rects
@@ -283,7 +389,7 @@ mod tests {
             .map(|(c0, r0, c1, r1)| (c1 - c0) * (r1 - r0))
             .sum();
         assert_eq!(area, px.iter().filter(|&&v| v < 250).count());
-        let world = world_from_floor_plan("test", &plan, 2.5).expect("a world");
+        let world = world_from_floor_plan("test", &plan, None, 2.5).expect("a world");
         assert_eq!(world.surfaces.len(), 2 + 4 * rects.len());
         assert!(world.room_at(&Point2::new(1.0, 1.0)).is_some());
     }
@@ -308,8 +414,9 @@ mod tests {
                 pixels,
                 resolution_m,
                 free_threshold: 250,
+                furnished: None,
             };
-            world_from_floor_plan("speckle", &plan, 2.5)
+            world_from_floor_plan("speckle", &plan, None, 2.5)
         };
         let e = plan(0.05, &px)
             .err()

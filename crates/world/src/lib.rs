@@ -11,6 +11,7 @@ mod build;
 mod description;
 mod extrude;
 mod furniture;
+pub mod plan_furniture;
 mod surface;
 mod triangulate;
 mod walls;
@@ -21,7 +22,7 @@ pub use description::{
     DoorDescription, FurnitureDescription, FurnitureKind, PersonDescription, RoomDescription,
     WallDescription, WaypointDescription, WorldDescription, WorldError,
 };
-pub use extrude::{FloorPlan, world_from_floor_plan};
+pub use extrude::{FloorPlan, check_floor_plan, PlanDoor, PlanLayout, PlanRoom, world_from_floor_plan};
 pub use surface::{Surface, SurfaceLabel};
 
 /// The names of the worlds compiled into the binary.

@@ -323,9 +323,10 @@ fn check_plan(case: &PlanCase, exact_cover: bool) -> Result<(), TestCaseError> {
         pixels: &case.pixels,
         resolution_m: case.resolution_m,
         free_threshold: case.free_threshold,
+        furnished: None,
     };
     let r = timed("world_from_floor_plan", || {
-        world_from_floor_plan(PLAN, &plan, case.ceiling_z_m)
+        world_from_floor_plan(PLAN, &plan, None, case.ceiling_z_m)
     })?;
     let world = match r {
         Ok(world) => world,
@@ -341,6 +342,19 @@ fn check_plan(case: &PlanCase, exact_cover: bool) -> Result<(), TestCaseError> {
         }
     };
     check_world(&world)?;
+    // The same plan furnished with its own pixels in another order: furniture of any
+    // shape, which holds together too.
+    let shuffled: Vec<u8> = (0..case.pixels.len())
+        .map(|i| case.pixels[(i * 7919 + 13) % case.pixels.len()])
+        .collect();
+    let furnished = FloorPlan {
+        furnished: Some(&shuffled),
+        ..plan
+    };
+    let with_furniture = timed("world_from_floor_plan, furnished", || {
+        world_from_floor_plan(PLAN, &furnished, None, case.ceiling_z_m)
+    })?;
+    check_world(&with_furniture.map_err(|e| TestCaseError::fail(e.to_string()))?)?;
     prop_assert_eq!(world.rooms.len(), 1);
     let walls = world
         .surfaces
@@ -426,8 +440,9 @@ fn a_plan_of_no_columns_and_2_pow_40_rows_returns() {
             pixels: &[],
             resolution_m: 0.05,
             free_threshold: 250,
+            furnished: None,
         };
-        let _ = done.send(world_from_floor_plan("tall", &plan, 2.5).is_ok());
+        let _ = done.send(world_from_floor_plan("tall", &plan, None, 2.5).is_ok());
     });
     assert!(
         finished.recv_timeout(CALL_LIMIT).is_ok(),
