@@ -182,6 +182,19 @@ fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
         );
     }
     assert!(html.contains("2D alone") && html.contains("hybrid"));
+    // Every map has metric axes and a scale bar (two grids, two topologies); the grids
+    // show the path and every stop by its number; legends keep each swatch with its label.
+    assert_eq!(html.matches("x, y in metres").count(), 4);
+    assert!(html.matches("<polyline").count() >= 2);
+    let stops = json(&run.join("sweeps.json"))["stops"]
+        .as_array()
+        .map_or(0, Vec::len);
+    assert!(stops > 0);
+    // Each stop on both grids and on its planes tile.
+    let discs = html.matches("fill=\"rgb(0,150,160)\"").count();
+    assert_eq!(discs, 3 * stops, "{discs} discs for {stops} stops");
+    assert!(html.contains(".key .item { white-space: nowrap;"));
+    assert!(!html.contains("class=\"sw\"></span>"), "a swatch with no style");
     screenshot_if_chromium(&out.join("report.html"), tmp.path());
 
     // Same run, same seed: the same maps and graph.
@@ -202,7 +215,9 @@ fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
     assert!(out.join("report.html").is_file());
 }
 
-/// Renders the report with headless Chromium where one is installed.
+/// Renders the report with headless Chromium, where one is installed, at 1400 and 900 px
+/// wide, into `CARGO_TARGET_TMPDIR/report_WIDTH.png` for a person to look at; each shows
+/// the maps with the robot's path and stops drawn (the path's colour covers many pixels).
 fn screenshot_if_chromium(report: &Path, dir: &Path) {
     let Some(browser) = ["chromium", "chromium-browser", "google-chrome"]
         .into_iter()
@@ -216,20 +231,45 @@ fn screenshot_if_chromium(report: &Path, dir: &Path) {
         common::say_skipped("no chromium: the report's rendering is not checked");
         return;
     };
-    let shot = dir.join("report.png");
-    let o = Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            &format!("--screenshot={}", shot.display()),
-            "--window-size=1280,2000",
-            &format!("file://{}", report.display()),
-        ])
-        .output()
-        .expect("chromium runs");
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(std::fs::metadata(&shot).is_ok_and(|m| m.len() > 10_000));
+    for width in [1400u32, 900] {
+        let shot = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("report_{width}.png"));
+        let profile = dir.join(format!("chromium_{width}"));
+        let o = Command::new(browser)
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--hide-scrollbars",
+                &format!("--user-data-dir={}", profile.display()),
+                &format!("--screenshot={}", shot.display()),
+                &format!("--window-size={width},4000"),
+                &format!("file://{}", report.display()),
+            ])
+            .output()
+            .expect("chromium runs");
+        assert!(o.status.success(), "{}", stderr(&o));
+        let image = image::open(&shot)
+            .unwrap_or_else(|e| panic!("{}: {e}", shot.display()))
+            .to_rgb8();
+        assert_eq!(image.width(), width);
+        // The path and stops are drawn in rgb(0, 150, 160) on both grids, side by side:
+        // on the left half of the page and on the right.
+        let mut halves = [0usize; 2];
+        for (x, _, p) in image.enumerate_pixels() {
+            if p[0] < 40 && (130..=170).contains(&p[1]) && (140..=180).contains(&p[2]) {
+                halves[usize::from(x >= width / 2)] += 1;
+            }
+        }
+        assert!(
+            halves.iter().all(|&n| n > 300),
+            "{width} px: {halves:?} pixels of the path, left and right"
+        );
+    }
 }
 
 #[test]

@@ -4,11 +4,14 @@
 //! hybrid run.
 
 mod colours;
+mod map_svg;
 mod outline_svg;
 mod report;
+mod report_maps;
 mod topology_svg;
 
 pub use colours::{label_colour, room_colour};
+pub use map_svg::{MapCanvas, PATH_COLOUR, tick_step_m};
 pub use outline_svg::outline_svg;
 pub use report::report_html;
 pub use topology_svg::{map_image, topology_svg, topology_svg_over};
@@ -22,4 +25,11 @@ pub enum RenderError {
     /// Text could not be formatted.
     #[error(transparent)]
     Format(#[from] std::fmt::Error),
+}
+
+/// `text` with the characters HTML and SVG reserve escaped.
+pub(crate) fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }

@@ -3,22 +3,14 @@
 //! stop's planes from above, and, for a simulated run, the errors against the truth and the
 //! time of each stage.
 
-use crate::RenderError;
-use crate::colours::label_colour;
-use crate::topology_svg::topology_svg;
+use crate::report_maps::{grid_maps, shown_ids_2d, stop_planes, topological_maps};
+use crate::{RenderError, escape};
 use base64::Engine;
 use hybridmap_eval::MapEvaluation;
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_fusion::HybridGrid;
 use hybridmap_pipeline::HybridRun;
-use hybridmap_planes::PlaneMap;
 use std::fmt::Write as _;
-
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
 
 fn png_data_uri(width: usize, height: usize, rgb: Vec<u8>) -> Result<String, RenderError> {
     let mut png = Vec::new();
@@ -80,60 +72,6 @@ fn hybrid_rgb(grid: &HybridGrid) -> Vec<u8> {
     rgb
 }
 
-/// A stop's planes seen from above, coloured by label, in a `size`-pixel square.
-fn planes_svg(planes: &PlaneMap, title: &str, size: f64) -> String {
-    let mut xs = Vec::new();
-    let mut ys = Vec::new();
-    for p in &planes.planes {
-        for v in &p.hull {
-            xs.push(v.x);
-            ys.push(v.y);
-        }
-    }
-    let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (x0, x1, y0, y1) = if xs.is_empty() {
-        (-1.0, 1.0, -1.0, 1.0)
-    } else {
-        (lo(&xs), hi(&xs), lo(&ys), hi(&ys))
-    };
-    let scale = (size - 10.0) / (x1 - x0).max(y1 - y0).max(1e-3);
-    let to = |x: f64, y: f64| (5.0 + (x - x0) * scale, 5.0 + (y1 - y) * scale);
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{size}" height="{size}" viewBox="0 0 {size} {size}"><title>{}</title><rect width="{size}" height="{size}" fill="white" stroke="rgb(204,204,204)"/>"#,
-        escape(title)
-    );
-    // Horizontal planes as filled areas below, vertical ones as lines on top.
-    let mut order: Vec<&hybridmap_planes::DetectedPlane> = planes.planes.iter().collect();
-    order.sort_by_key(|p| p.plane.normal.z.abs() < 0.7);
-    for p in order {
-        let [r, g, b] = label_colour(p.label);
-        let pts: Vec<String> = p
-            .hull
-            .iter()
-            .map(|v| {
-                let (x, y) = to(v.x, v.y);
-                format!("{x:.1},{y:.1}")
-            })
-            .collect();
-        if p.plane.normal.z.abs() >= 0.7 {
-            let _ = write!(
-                s,
-                r#"<polygon points="{}" fill="rgb({r},{g},{b})" fill-opacity="0.45" stroke="rgb({r},{g},{b})" stroke-width="0.5"/>"#,
-                pts.join(" ")
-            );
-        } else {
-            let _ = write!(
-                s,
-                r#"<polygon points="{}" fill="none" stroke="rgb({r},{g},{b})" stroke-width="2"/>"#,
-                pts.join(" ")
-            );
-        }
-    }
-    s.push_str("</svg>");
-    s
-}
-
 fn row(s: &mut String, cells: &[String]) {
     s.push_str("<tr>");
     for c in cells {
@@ -142,18 +80,28 @@ fn row(s: &mut String, cells: &[String]) {
     s.push_str("</tr>\n");
 }
 
-/// The figures against the truth, 2D alone beside hybrid, and each room's IoU.
-fn evaluation_table(s: &mut String, e: &MapEvaluation) {
+/// The figures against the truth, 2D alone beside hybrid, and each true room with the
+/// rooms it was matched to, by the ids the maps show.
+fn evaluation_table(s: &mut String, e: &MapEvaluation, shown_2d: &[(u32, u32)]) {
     s.push_str("<h2>Against the truth</h2>\n<table>\n<tr><th>measure</th><th>2D alone</th><th>hybrid</th><th>target</th></tr>\n");
     topology_rows(s, e);
     feature_rows(s, e);
-    s.push_str("</table>\n<h3>Rooms</h3>\n<table>\n<tr><th>room</th><th>IoU 2D alone</th><th>IoU hybrid</th></tr>\n");
+    s.push_str("</table>\n<h3>Rooms</h3>\n<table>\n<tr><th>true room</th><th>2D alone: room</th><th>IoU</th><th>hybrid: room</th><th>IoU</th></tr>\n");
+    let shown = |id: Option<u32>| match id {
+        Some(id) => {
+            let shown = shown_2d.iter().find(|(a, _)| *a == id).map_or(id, |(_, b)| *b);
+            shown.to_string()
+        }
+        None => "none".into(),
+    };
     for (a, b) in e.topology_2d.rooms.iter().zip(&e.topology.rooms) {
         row(
             s,
             &[
-                escape(&a.name),
+                format!("{} ({})", escape(&a.name), a.truth_id),
+                shown(a.found_id),
                 format!("{:.3}", a.iou),
+                b.found_id.map_or("none".into(), |id| id.to_string()),
                 format!("{:.3}", b.iou),
             ],
         );
@@ -301,7 +249,10 @@ body {{ font-family: sans-serif; margin: 1.5em; color: #222; }}
 .stops figure {{ margin: 0; }}
 table {{ border-collapse: collapse; margin: 0.5em 0 1em; }}
 td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
-.key span {{ display: inline-block; width: 0.9em; height: 0.9em; margin: 0 0.3em 0 1em; vertical-align: middle; }}
+.key {{ margin: 0.3em 0; line-height: 1.6; }}
+.key .item {{ white-space: nowrap; display: inline-block; margin-right: 1.1em; }}
+.key .sw {{ display: inline-block; width: 1em; height: 0.9em; margin-right: 0.35em; vertical-align: middle; border: 1px solid #999; box-sizing: border-box; }}
+figcaption {{ font-size: 0.9em; margin-top: 0.2em; }}
 </style></head><body>
 <h1>hybridmap: {name}</h1>
 "#,
@@ -319,101 +270,46 @@ td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
         run.walls.len(),
         run.places.len()
     );
+    let shown_2d = shown_ids_2d(&run.topology_2d, &run.topology);
     if let Some(e) = evaluation {
-        evaluation_table(&mut s, e);
+        evaluation_table(&mut s, e, &shown_2d);
     }
-    grid_maps(&mut s, run)?;
-    topological_maps(&mut s, run)?;
+    let (w, h) = (run.map_2d.width, run.map_2d.height);
+    grid_maps(
+        &mut s,
+        run,
+        &png_data_uri(w, h, grid_rgb(&run.map_2d))?,
+        &png_data_uri(w, h, hybrid_rgb(&run.hybrid))?,
+    );
+    topological_maps(&mut s, run, &shown_2d)?;
     stop_planes(&mut s, run);
-    places_table(&mut s, run);
+    places_table(&mut s, run, evaluation);
     timing_table(&mut s, run);
     s.push_str("</body></html>\n");
     Ok(s)
 }
 
-/// The planar and the hybrid grid side by side.
-fn grid_maps(s: &mut String, run: &HybridRun) -> Result<(), RenderError> {
-    s.push_str("<h2>Grid maps</h2>\n<div class=\"pair\">\n");
-    let (w, h) = (run.map_2d.width, run.map_2d.height);
-    let _ = writeln!(
-        s,
-        "<figure><img alt=\"planar grid\" src=\"{}\"><figcaption>The planar SLAM grid ({} x {} cells of {} m)</figcaption></figure>",
-        png_data_uri(w, h, grid_rgb(&run.map_2d))?,
-        w,
-        h,
-        run.map_2d.resolution_m
-    );
-    let _ = write!(
-        s,
-        "<figure><img alt=\"hybrid grid\" src=\"{}\"><figcaption>The hybrid grid<span class=\"key\"><span style=\"background:rgb(220,30,30)\"></span>3D walls<span style=\"background:rgb(240,150,30)\"></span>3D obstacles<span style=\"background:rgb(120,190,240)\"></span>rejected (seen through)</span></figcaption></figure>\n</div>\n",
-        png_data_uri(w, h, hybrid_rgb(&run.hybrid))?
-    );
-    Ok(())
-}
-
-/// The 2D-only and the hybrid topological maps side by side.
-fn topological_maps(s: &mut String, run: &HybridRun) -> Result<(), RenderError> {
-    s.push_str("<h2>Topological maps</h2>\n<div class=\"pair\">\n");
-    let _ = writeln!(
-        s,
-        "<figure>{}<figcaption>2D alone: rooms (filled), rectangles (dashed), doors (red), the graph (blue)</figcaption></figure>",
-        topology_svg(&run.map_2d, &run.topology_2d)?
-    );
-    let _ = write!(
-        s,
-        "<figure>{}<figcaption>Hybrid: rectangles refined by the 3D walls</figcaption></figure>\n</div>\n",
-        topology_svg(&run.map_hybrid, &run.topology)?
-    );
-    Ok(())
-}
-
-/// Each stop's planes from above, with the labels' key.
-fn stop_planes(s: &mut String, run: &HybridRun) {
-    s.push_str("<h2>Planes of each stop, from above</h2>\n<p class=\"key\">");
-    for label in [
-        hybridmap_planes::PlaneLabel::Floor,
-        hybridmap_planes::PlaneLabel::Ceiling,
-        hybridmap_planes::PlaneLabel::Wall,
-        hybridmap_planes::PlaneLabel::WallCandidate,
-        hybridmap_planes::PlaneLabel::Table,
-        hybridmap_planes::PlaneLabel::Shelf,
-        hybridmap_planes::PlaneLabel::Other,
-    ] {
-        let [r, g, b] = label_colour(label);
-        let _ = write!(
-            s,
-            "<span style=\"background:rgb({r},{g},{b})\"></span>{}",
-            label.as_str()
-        );
-    }
-    s.push_str("</p>\n<div class=\"stops\">\n");
-    for stop in &run.stops {
-        let title = format!(
-            "stop {} at ({:.2}, {:.2}), {} planes",
-            stop.index,
-            stop.pose.x,
-            stop.pose.y,
-            stop.planes.planes.len()
-        );
-        let _ = writeln!(
-            s,
-            "<figure>{}<figcaption>{}</figcaption></figure>",
-            planes_svg(&stop.planes, &title, 260.0),
-            escape(&title)
-        );
-    }
-    s.push_str("</div>\n");
-}
-
-/// The table tops and shelves.
-fn places_table(s: &mut String, run: &HybridRun) {
-    s.push_str("<h2>Places</h2>\n<table>\n<tr><th>kind</th><th>room</th><th>height</th><th>area</th><th>center</th></tr>\n");
-    for p in &run.places {
+/// The table tops and shelves, by room (as the hybrid map numbers them, with the true
+/// room's name it was matched to where the truth is known), then height.
+fn places_table(s: &mut String, run: &HybridRun, evaluation: Option<&MapEvaluation>) {
+    let name_of = |id: u32| {
+        evaluation
+            .and_then(|e| e.topology.rooms.iter().find(|r| r.found_id == Some(id)))
+            .map_or(id.to_string(), |r| format!("{id} ({})", escape(&r.name)))
+    };
+    s.push_str("<h2>Places</h2>\n<table>\n<tr><th>room</th><th>kind</th><th>height</th><th>area</th><th>center</th></tr>\n");
+    let mut places: Vec<&hybridmap_fusion::Place> = run.places.iter().collect();
+    places.sort_by(|a, b| {
+        (a.room.is_none(), a.room)
+            .cmp(&(b.room.is_none(), b.room))
+            .then(a.height_m.total_cmp(&b.height_m))
+    });
+    for p in places {
         row(
             s,
             &[
+                p.room.map_or("none".into(), name_of),
                 format!("{:?}", p.kind),
-                p.room.map_or("-".into(), |r| r.to_string()),
                 format!("{:.3} m", p.height_m),
                 format!("{:.2} m&sup2;", p.area_m2),
                 format!("({:.2}, {:.2})", p.centroid.x, p.centroid.y),

@@ -2,6 +2,7 @@
 
 use crate::RenderError;
 use crate::colours::room_colour;
+use crate::map_svg::MapCanvas;
 use base64::Engine;
 use hybridmap_formats::map_server::{OccupancyMap, png_bytes};
 use hybridmap_geometry::Point2;
@@ -9,8 +10,8 @@ use hybridmap_topology::graph::TopologicalMap;
 use std::fmt::Write as _;
 
 /// An SVG of the graph drawn over the map: the map image, the rooms' outlines tinted, the
-/// doors in red, and the graph's nodes and edges. One SVG unit is one map cell; y points
-/// down as in the image.
+/// doors in red, and the graph's nodes and edges, with metric axes and a scale bar. One SVG
+/// unit is one map cell; y points down as in the image.
 pub fn topology_svg(map: &OccupancyMap, topo: &TopologicalMap) -> Result<String, RenderError> {
     topology_svg_over(map, &map_image(map)?, topo)
 }
@@ -28,54 +29,46 @@ pub fn topology_svg_over(
     b64: &str,
     topo: &TopologicalMap,
 ) -> Result<String, RenderError> {
-    let (w, h) = (map.width as f64, map.height as f64);
-    let res = map.resolution_m;
-    let map_from_world = map.origin.inverse();
-    let to_svg = |p: Point2| -> (f64, f64) {
-        let local = map_from_world.transform_point(p);
-        (local.x / res, h - local.y / res)
-    };
-    let mut s = String::new();
-    let stroke = (w.max(h) / 400.0).max(1.0);
-    writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}">"#
-    )?;
-    writeln!(
-        s,
-        r#"<image width="{w}" height="{h}" href="data:image/png;base64,{b64}" style="image-rendering:pixelated"/>"#
-    )?;
-    for r in &topo.rooms {
-        let (cr, cg, cb) = room_colour(r.id);
-        let pts: Vec<String> = r
-            .polygon
-            .vertices
+    let canvas = MapCanvas::of(map);
+    let mut s = canvas.open("rooms and doors");
+    s.push_str(&canvas.image(&format!("data:image/png;base64,{b64}")));
+    s.push_str(&topology_overlay(&canvas, topo)?);
+    s.push_str(&canvas.axes());
+    writeln!(s, "</svg>")?;
+    Ok(s)
+}
+
+/// The rooms (tinted outlines, dashed rectangles), the doors (red) and the graph (blue, a
+/// numbered node per room) on `canvas`.
+pub(crate) fn topology_overlay(
+    canvas: &MapCanvas,
+    topo: &TopologicalMap,
+) -> Result<String, RenderError> {
+    let to_svg = |p: Point2| canvas.to_svg(p);
+    let points = |vertices: &[Point2]| {
+        vertices
             .iter()
             .map(|&p| {
                 let (x, y) = to_svg(p);
                 format!("{x:.1},{y:.1}")
             })
-            .collect();
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut s = String::new();
+    let stroke = canvas.stroke();
+    for r in &topo.rooms {
+        let (cr, cg, cb) = room_colour(r.id);
         writeln!(
             s,
-            r#"<polygon points="{}" fill="rgb({cr},{cg},{cb})" fill-opacity="0.35" stroke="rgb({cr},{cg},{cb})" stroke-width="{stroke:.1}"/>"#,
-            pts.join(" ")
+            r#"<polygon points="{}" fill="rgb({cr},{cg},{cb})" fill-opacity="0.35" stroke="rgb({cr},{cg},{cb})" stroke-width="{stroke:.2}"/>"#,
+            points(&r.polygon.vertices)
         )?;
         if r.is_rectangular {
-            let pts: Vec<String> = r
-                .rectangle
-                .polygon()
-                .vertices
-                .iter()
-                .map(|&p| {
-                    let (x, y) = to_svg(p);
-                    format!("{x:.1},{y:.1}")
-                })
-                .collect();
             writeln!(
                 s,
-                r#"<polygon points="{}" fill="none" stroke="rgb(40,40,40)" stroke-dasharray="{:.1}" stroke-width="{:.1}"/>"#,
-                pts.join(" "),
+                r#"<polygon points="{}" fill="none" stroke="rgb(40,40,40)" stroke-dasharray="{:.1}" stroke-width="{:.2}"/>"#,
+                points(&r.rectangle.polygon().vertices),
                 3.0 * stroke,
                 stroke * 0.6
             )?;
@@ -95,13 +88,13 @@ pub fn topology_svg_over(
             if let Some((cx, cy)) = centroid_of(room) {
                 writeln!(
                     s,
-                    r#"<line x1="{cx:.1}" y1="{cy:.1}" x2="{mx:.1}" y2="{my:.1}" stroke="rgb(30,60,160)" stroke-width="{stroke:.1}"/>"#
+                    r#"<line x1="{cx:.1}" y1="{cy:.1}" x2="{mx:.1}" y2="{my:.1}" stroke="{GRAPH_COLOUR}" stroke-width="{stroke:.2}"/>"#
                 )?;
             }
         }
         writeln!(
             s,
-            r#"<line x1="{ax:.1}" y1="{ay:.1}" x2="{bx:.1}" y2="{by:.1}" stroke="rgb(220,30,30)" stroke-width="{:.1}"/>"#,
+            r#"<line x1="{ax:.1}" y1="{ay:.1}" x2="{bx:.1}" y2="{by:.1}" stroke="{DOOR_COLOUR}" stroke-width="{:.2}"/>"#,
             2.0 * stroke
         )?;
     }
@@ -109,13 +102,17 @@ pub fn topology_svg_over(
         let (cx, cy) = to_svg(r.centroid);
         writeln!(
             s,
-            r#"<circle cx="{cx:.1}" cy="{cy:.1}" r="{:.1}" fill="rgb(30,60,160)"/><text x="{cx:.1}" y="{:.1}" font-size="{:.1}" font-family="sans-serif" text-anchor="middle" fill="white">{}</text>"#,
-            4.0 * stroke,
-            cy + 1.5 * stroke,
-            4.0 * stroke,
+            r#"<circle cx="{cx:.1}" cy="{cy:.1}" r="{:.1}" fill="{GRAPH_COLOUR}"/><text x="{cx:.1}" y="{:.1}" font-size="{:.1}" font-family="sans-serif" text-anchor="middle" fill="white">{}</text>"#,
+            5.0 * stroke,
+            cy + 2.0 * stroke,
+            5.5 * stroke,
             r.id
         )?;
     }
-    writeln!(s, "</svg>")?;
     Ok(s)
 }
+
+/// The colour of the doors.
+pub const DOOR_COLOUR: &str = "rgb(220,30,30)";
+/// The colour of the graph's nodes and edges.
+pub const GRAPH_COLOUR: &str = "rgb(30,60,160)";
