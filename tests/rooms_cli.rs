@@ -373,7 +373,13 @@ fn a_three_room_plan_gives_three_rooms_and_two_doors() {
     let svg = std::fs::read_to_string(out.join("topology.svg")).expect("topology.svg");
     assert!(svg.starts_with("<svg "), "{}", &svg[..svg.len().min(200)]);
     assert!(svg.trim_end().ends_with("</svg>"));
-    assert!(svg.contains(&format!(r#"viewBox="0 0 {W} {H}""#)));
+    // The map's image covers its W x H cells, inside the margins of the axes.
+    assert!(
+        svg.contains(&format!(r#"width="{W}" height="{H}" href="data:image/png"#)),
+        "{}",
+        &svg[..svg.len().min(400)]
+    );
+    assert!(svg.contains("x, y in metres"));
     assert_eq!(svg.matches("<circle").count(), 3, "one node per room");
     assert_eq!(
         svg.matches(r#"stroke="rgb(220,30,30)""#).count(),
