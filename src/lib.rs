@@ -11,6 +11,7 @@
 pub mod map_out;
 pub mod plan_world;
 pub mod planes_out;
+pub mod route_map;
 pub mod run_dir;
 pub mod scan_input;
 pub mod topology_out;

@@ -51,6 +51,8 @@ enum Command {
     Rooms(cli::rooms::Args),
     /// The whole pipeline on a recorded run: grid SLAM, planes per stop, 3D walls, hybrid grid, rooms and doors, report.html.
     Map(cli::map::Args),
+    /// Route a robot through a map that `map` wrote: room to room on the graph, within rooms on the grid.
+    Route(cli::route::Args),
     /// Run the pipeline on the embedded office and print a summary.
     Demo(cli::demo::Args),
 }
@@ -76,6 +78,7 @@ fn main() -> ExitCode {
         Command::Planes(args) => cli::planes::run(&args),
         Command::Rooms(args) => cli::rooms::run(&args),
         Command::Map(args) => cli::map::run(&args),
+        Command::Route(args) => cli::route::run(&args),
         Command::Demo(args) => cli::demo::run(&args),
     };
     match result {

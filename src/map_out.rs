@@ -10,14 +10,18 @@
 //!   planes/merged.json            the planes of all stops together
 //!   rooms.png                     16-bit room ids of the hybrid map
 //!   rooms_preview.png             the same rooms in colour, for a person to look at
+//!   rooms_2d.png                  16-bit room ids of the planar grid alone
 //!   topology.json                 rooms (with their places), doors, the fused 3D walls
 //!   topology_2d.json              rooms and doors of the planar grid alone
+//!   topology.geojson              the rooms and doors as a nav2 Route Server graph
 //!   evaluation.json               scores against the truth (simulated runs)
 //!   report.html                   the self-contained report
 //! ```
 
 use crate::planes_out::PlanesJson;
-use crate::topology_out::{topology_json, write_rooms_png};
+use crate::topology_out::{route_graph_geojson, rooms_png, topology_json, write_rooms_png};
+use hybridmap_formats::write_bytes_atomically;
+use hybridmap_nav::{RouteMap, Traversable};
 use anyhow::{Context, Result};
 use hybridmap_eval::MapEvaluation;
 use hybridmap_formats::map_server::{write_map, write_png};
@@ -110,6 +114,26 @@ pub fn write_outputs(
     })
 }
 
+/// The robot radius the route graph's costs are computed for, metres (`route`'s default).
+pub const ROUTE_GRAPH_RADIUS_M: f64 = 0.3;
+
+/// The hybrid map's rooms and doors as a nav2 route graph, its edge costs the travel
+/// distances on the hybrid grid for a robot of [`ROUTE_GRAPH_RADIUS_M`].
+fn route_graph(run: &HybridRun) -> Value {
+    let grid = Traversable::of(&run.map_hybrid, ROUTE_GRAPH_RADIUS_M);
+    let routes = RouteMap::new(grid, run.segmentation.labels.clone(), run.topology.clone());
+    let mut centers = Vec::new();
+    let mut edges = Vec::new();
+    for room in &run.topology.rooms {
+        let center = routes.room_goal(room.id).unwrap_or(room.centroid);
+        centers.push((room.id, center));
+        for (door, cost) in routes.room_door_costs(room.id) {
+            edges.push((room.id, door, cost));
+        }
+    }
+    route_graph_geojson(&run.topology, &centers, &edges)
+}
+
 fn write_all(
     dir: &Path,
     run: &HybridRun,
@@ -138,6 +162,9 @@ fn write_all(
         &PlanesJson::of(&run.merged_planes),
     )?;
     write_rooms_png(&dir.join("rooms.png"), &run.segmentation)?;
+    let rooms_2d = dir.join("rooms_2d.png");
+    write_bytes_atomically(&rooms_2d, &rooms_png(&rooms_2d, &run.segmentation_2d)?)?;
+    write_json(&dir.join("topology.geojson"), &route_graph(run))?;
     write_json(&dir.join("topology.json"), &hybrid_topology_json(run))?;
     write_json(
         &dir.join("topology_2d.json"),

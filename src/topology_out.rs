@@ -257,3 +257,103 @@ pub fn topology_json(
 pub fn write_text(path: &Path, text: &str) -> Result<(), FormatError> {
     write_bytes_atomically(path, text.as_bytes())
 }
+
+/// The topological map read back from a `topology.json`.
+pub fn topology_of_file(file: &TopologyFile) -> TopologicalMap {
+    use hybridmap_geometry::{Polygon2, Segment2};
+    use hybridmap_topology::graph::{Door, Room};
+    use hybridmap_topology::room_shape::RoomRectangle;
+    let point = |p: [f64; 2]| Point2::new(p[0], p[1]);
+    TopologicalMap {
+        rooms: file
+            .rooms
+            .iter()
+            .map(|r| Room {
+                id: r.id,
+                polygon: Polygon2::new(r.polygon.iter().map(|&p| point(p)).collect()),
+                rectangle: RoomRectangle {
+                    center: point(r.rectangle.center),
+                    yaw: r.rectangle.yaw,
+                    width: r.rectangle.width,
+                    depth: r.rectangle.depth,
+                },
+                is_rectangular: r.rectangular,
+                area_m2: r.area_m2,
+                centroid: point(r.centroid),
+            })
+            .collect(),
+        doors: file
+            .doors
+            .iter()
+            .map(|d| Door {
+                id: d.id,
+                rooms: d.rooms,
+                segment: Segment2::new(point(d.segment[0]), point(d.segment[1])),
+                width_m: d.width_m,
+            })
+            .collect(),
+    }
+}
+
+/// The topology as a nav2 Route Server graph (GeoJSON, as `nav2_route`'s GeoJSON graph
+/// loader reads it): a node at each room's center (its goal point) and at each door's
+/// middle, and an edge each way between a room and each of its doors, `cost` the travel
+/// distance on the grid, with the door's width and the room as metadata. Node ids are the
+/// room ids, then 1000 + the door index; edge ids follow from 100000.
+pub fn route_graph_geojson(
+    topo: &TopologicalMap,
+    room_centers: &[(u32, Point2)],
+    edges: &[(u32, usize, f64)],
+) -> serde_json::Value {
+    use serde_json::json;
+    let mut features = Vec::new();
+    for &(id, c) in room_centers {
+        features.push(json!({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": xy(c)},
+            "properties": {"id": id, "frame": "map", "metadata": {"kind": "room", "room": id}},
+        }));
+    }
+    for (k, d) in topo.doors.iter().enumerate() {
+        features.push(json!({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": xy(d.segment.midpoint())},
+            "properties": {
+                "id": 1000 + k,
+                "frame": "map",
+                "metadata": {"kind": "door", "door": k, "rooms": d.rooms, "width_m": round_mm(d.width_m)},
+            },
+        }));
+    }
+    let mut next = 100_000;
+    for &(room, door, cost) in edges {
+        let Some(&(_, c)) = room_centers.iter().find(|(id, _)| *id == room) else {
+            continue;
+        };
+        let d = &topo.doors[door];
+        for (start, end, a, b) in [
+            (u64::from(room), 1000 + door as u64, c, d.segment.midpoint()),
+            (1000 + door as u64, u64::from(room), d.segment.midpoint(), c),
+        ] {
+            features.push(json!({
+                "type": "Feature",
+                "geometry": {"type": "MultiLineString", "coordinates": [[xy(a), xy(b)]]},
+                "properties": {
+                    "id": next,
+                    "startid": start,
+                    "endid": end,
+                    "cost": round_mm(cost),
+                    "overridable": true,
+                    "metadata": {"length_m": round_mm(cost), "door_width_m": round_mm(d.width_m), "room": room, "door": door},
+                },
+            }));
+            next += 1;
+        }
+    }
+    json!({
+        "type": "FeatureCollection",
+        "name": "graph",
+        "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::3857"}},
+        "features": features,
+    })
+}

@@ -7,6 +7,7 @@ pub mod map;
 pub mod planes;
 pub mod progress;
 pub mod rooms;
+pub mod route;
 pub mod simulate;
 pub mod slam;
 

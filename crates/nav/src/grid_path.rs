@@ -101,8 +101,6 @@ impl Search {
         targets: &[usize],
     ) {
         self.reset();
-        let (w, h) = (t.width as i64, t.height as i64);
-        let res = t.resolution_m as f32;
         let goal_at = goal.map(|g| t.center(g));
         let heuristic = |i: usize| -> f32 {
             goal_at.map_or(0.0, |g| (t.center(i) - g).norm() as f32 * 0.999)
@@ -111,10 +109,6 @@ impl Search {
         self.cost[start] = 0.0;
         self.touched.push(start as u32);
         self.heap.push(Reverse(key(heuristic(start), start)));
-        let step: Vec<f32> = MOVES
-            .iter()
-            .map(|&(dc, dr)| ((dc * dc + dr * dr) as f32).sqrt() * res)
-            .collect();
         while let Some(Reverse(k)) = self.heap.pop() {
             let i = (k & 0xffff_ffff) as usize;
             let f = f32::from_bits((k >> 32) as u32);
@@ -131,32 +125,9 @@ impl Search {
                     break;
                 }
             }
-            let (c, r) = ((i as i64) % w, (i as i64) / w);
-            let ok = |cc: i64, rr: i64| {
-                cc >= 0 && rr >= 0 && cc < w && rr < h && {
-                    let j = (rr * w + cc) as usize;
-                    t.ok[j] && allowed(j)
-                }
-            };
-            for (m, &(dc, dr)) in MOVES.iter().enumerate() {
-                let (dc, dr) = (i64::from(dc), i64::from(dr));
-                let (c2, r2) = (c + dc, r + dr);
-                if !ok(c2, r2) {
-                    continue;
-                }
-                // The cells the move passes: both neighbours of a diagonal; the two cells
-                // beside a knight's move's middle.
-                let passes = match (dc.abs(), dr.abs()) {
-                    (1, 1) => ok(c + dc, r) && ok(c, r + dr),
-                    (2, 1) => ok(c + dc.signum(), r) && ok(c + dc.signum(), r + dr),
-                    (1, 2) => ok(c, r + dr.signum()) && ok(c + dc, r + dr.signum()),
-                    _ => true,
-                };
-                if !passes {
-                    continue;
-                }
-                let j = (r2 * w + c2) as usize;
-                let nc = self.cost[i] + step[m];
+            let here = self.cost[i];
+            for_each_move(t, allowed, i, |j, step| {
+                let nc = here + step;
                 if nc < self.cost[j] {
                     if self.cost[j].is_infinite() {
                         self.touched.push(j as u32);
@@ -165,9 +136,78 @@ impl Search {
                     self.parent[j] = i as u32;
                     self.heap.push(Reverse(key(nc + heuristic(j), j)));
                 }
-            }
+            });
         }
     }
+}
+
+/// Calls `f(j, step_m)` for each move from cell `i` to a traversable cell `j` where
+/// `allowed` holds, whose passed cells are traversable and allowed too.
+fn for_each_move(
+    t: &Traversable,
+    allowed: &dyn Fn(usize) -> bool,
+    i: usize,
+    mut f: impl FnMut(usize, f32),
+) {
+    let (w, h) = (t.width as i64, t.height as i64);
+    let res = t.resolution_m as f32;
+    let (c, r) = ((i as i64) % w, (i as i64) / w);
+    let ok = |cc: i64, rr: i64| {
+        cc >= 0 && rr >= 0 && cc < w && rr < h && {
+            let j = (rr * w + cc) as usize;
+            t.ok[j] && allowed(j)
+        }
+    };
+    for &(dc, dr) in &MOVES {
+        let (dc, dr) = (i64::from(dc), i64::from(dr));
+        let (c2, r2) = (c + dc, r + dr);
+        if !ok(c2, r2) {
+            continue;
+        }
+        // The cells the move passes: both neighbours of a diagonal; the two cells beside
+        // a knight's move's middle.
+        let passes = match (dc.abs(), dr.abs()) {
+            (1, 1) => ok(c + dc, r) && ok(c, r + dr),
+            (2, 1) => ok(c + dc.signum(), r) && ok(c + dc.signum(), r + dr),
+            (1, 2) => ok(c, r + dr.signum()) && ok(c + dc, r + dr.signum()),
+            _ => true,
+        };
+        if passes {
+            let step = ((dc * dc + dr * dr) as f32).sqrt() * res;
+            f((r2 * w + c2) as usize, step);
+        }
+    }
+}
+
+/// The cells from `from` down a cost field (`cost_of`: the cost from a source to each
+/// cell, as a search left it) to its source, each step to the neighbour that the cheapest
+/// path to `from` came through; empty where `from` has no finite cost.
+pub fn descend(
+    t: &Traversable,
+    allowed: &dyn Fn(usize) -> bool,
+    cost_of: &dyn Fn(usize) -> f32,
+    from: usize,
+) -> Vec<usize> {
+    if !cost_of(from).is_finite() {
+        return Vec::new();
+    }
+    let mut out = vec![from];
+    let mut at = from;
+    while cost_of(at) > 0.0 {
+        let mut best: Option<(f32, usize)> = None;
+        for_each_move(t, allowed, at, |j, step| {
+            let via = cost_of(j) + step;
+            if cost_of(j) < cost_of(at) && best.is_none_or(|(b, _)| via < b) {
+                best = Some((via, j));
+            }
+        });
+        let Some((_, next)) = best else {
+            break;
+        };
+        out.push(next);
+        at = next;
+    }
+    out
 }
 
 /// The length of a polyline, metres.

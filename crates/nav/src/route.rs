@@ -3,7 +3,7 @@
 //! goal's room, then the graph, joins the legs and shortens the whole path.
 
 use crate::Traversable;
-use crate::grid_path::{Search, length_m, smooth};
+use crate::grid_path::{self, Search, length_m, smooth};
 use hybridmap_geometry::Point2;
 use hybridmap_topology::graph::TopologicalMap;
 use std::collections::HashMap;
@@ -121,15 +121,73 @@ pub struct RouteMap {
     door_cell: Vec<Option<usize>>,
     /// Per room id: its usable doors.
     room_doors: HashMap<u32, Vec<usize>>,
-    /// `(room, door a, door b)` with `a < b`: the cells of the cheapest path inside the
-    /// room from `a` to `b`, and its cost in metres.
-    legs: HashMap<(u32, usize, usize), (f64, Vec<usize>)>,
+    /// Per cell: 1 + the index of the door whose middle it is near (see [`DOOR_HALO_M`]),
+    /// 0 for none.
+    door_near: Vec<u32>,
+    /// `(room, door)`: the cost of the cheapest path inside the room from the door to each
+    /// cell of the room's region.
+    fields: HashMap<(u32, usize), Field>,
+    /// `(room, door a, door b)` with `a < b`: the cost of the cheapest path inside the
+    /// room between the two doors, metres.
+    legs: HashMap<(u32, usize, usize), f64>,
     search: Search,
+}
+
+/// Costs over a window of the grid (cells outside it cost infinity).
+struct Field {
+    c0: usize,
+    r0: usize,
+    w: usize,
+    h: usize,
+    cost: Vec<f32>,
+}
+
+impl Field {
+    fn at(&self, grid_width: usize, i: usize) -> f32 {
+        let (c, r) = (i % grid_width, i / grid_width);
+        if c < self.c0 || r < self.r0 || c >= self.c0 + self.w || r >= self.r0 + self.h {
+            return f32::INFINITY;
+        }
+        self.cost[(r - self.r0) * self.w + (c - self.c0)]
+    }
 }
 
 /// How far around a door's middle a room's region reaches into the next room, metres
 /// beyond the robot's radius: a door's cells belong to one room or the other.
 const DOOR_HALO_M: f64 = 0.3;
+
+/// Per cell: 1 + the index of the nearest door (with a cell) whose middle is within the
+/// robot's radius plus [`DOOR_HALO_M`], 0 for none.
+fn doors_near(grid: &Traversable, topology: &TopologicalMap, door_cell: &[Option<usize>]) -> Vec<u32> {
+    let (w, h) = (grid.width, grid.height);
+    let mut out = vec![0u32; w * h];
+    let mut best = vec![f64::INFINITY; w * h];
+    let halo = grid.radius_m + DOOR_HALO_M;
+    let k = (halo / grid.resolution_m).ceil() as i64;
+    for (d, door) in topology.doors.iter().enumerate() {
+        if door_cell[d].is_none() {
+            continue;
+        }
+        let mid = door.segment.midpoint();
+        let Some(center) = grid.cell_of(mid) else { continue };
+        let (cc, cr) = ((center % w) as i64, (center / w) as i64);
+        for dr in -k..=k {
+            for dc in -k..=k {
+                let (c, r) = (cc + dc, cr + dr);
+                if c < 0 || r < 0 || c >= w as i64 || r >= h as i64 {
+                    continue;
+                }
+                let i = r as usize * w + c as usize;
+                let dist = (grid.center(i) - mid).norm();
+                if dist <= halo && dist < best[i] {
+                    best[i] = dist;
+                    out[i] = d as u32 + 1;
+                }
+            }
+        }
+    }
+    out
+}
 
 impl RouteMap {
     /// Prepares routes on `grid` (inflated for the robot), whose cells `labels` assigns to
@@ -168,6 +226,7 @@ impl RouteMap {
                 }
             }
         }
+        let door_near = doors_near(&grid, &topology, &door_cell);
         let mut map = RouteMap {
             grid,
             labels,
@@ -175,59 +234,115 @@ impl RouteMap {
             usable,
             door_cell,
             room_doors,
+            door_near,
+            fields: HashMap::new(),
             legs: HashMap::new(),
             search: Search::new(n),
         };
-        map.find_legs();
+        map.find_fields();
         map
     }
 
     /// Whether cell `i` belongs to the region searched inside `room`: the room's cells and
-    /// those near its doors' middles.
+    /// those near the middles of its doors.
     fn in_region(&self, room: u32, i: usize) -> bool {
-        if self.labels.get(i) == Some(&room) {
-            return true;
-        }
-        let halo = self.grid.radius_m + DOOR_HALO_M;
-        let p = self.grid.center(i);
-        self.room_doors.get(&room).is_some_and(|doors| {
-            doors
-                .iter()
-                .any(|&k| (self.topology.doors[k].segment.midpoint() - p).norm() <= halo)
-        })
+        self.labels.get(i) == Some(&room)
+            || match self.door_near.get(i) {
+                Some(&d) if d > 0 => self.topology.doors[d as usize - 1].rooms.contains(&room),
+                _ => false,
+            }
     }
 
-    /// The paths between every two usable doors of every room.
-    fn find_legs(&mut self) {
-        let rooms: Vec<u32> = self.topology.rooms.iter().map(|r| r.id).collect();
-        for room in rooms {
-            let doors = self.room_doors.get(&room).cloned().unwrap_or_default();
-            for (ka, &a) in doors.iter().enumerate() {
-                let Some(ca) = self.door_cell[a] else { continue };
-                let others: Vec<usize> = doors[ka + 1..]
-                    .iter()
-                    .filter_map(|&b| self.door_cell[b])
-                    .collect();
-                if others.is_empty() {
-                    continue;
+    /// The bounds `(c0, r0, c1, r1)` (half-open) of every room's region, by room id.
+    fn region_bounds(&self) -> HashMap<u32, (usize, usize, usize, usize)> {
+        let w = self.grid.width;
+        let mut out: HashMap<u32, (usize, usize, usize, usize)> = HashMap::new();
+        let mut grow = |room: u32, c: usize, r: usize| {
+            let b = out.entry(room).or_insert((c, r, c + 1, r + 1));
+            *b = (b.0.min(c), b.1.min(r), b.2.max(c + 1), b.3.max(r + 1));
+        };
+        for i in 0..self.labels.len() {
+            let (c, r) = (i % w, i / w);
+            if self.labels[i] != 0 {
+                grow(self.labels[i], c, r);
+            }
+            if self.door_near[i] > 0 {
+                for room in self.topology.doors[self.door_near[i] as usize - 1].rooms {
+                    grow(room, c, r);
                 }
-                let mut search = std::mem::replace(&mut self.search, Search::new(0));
-                search.run(&self.grid, &|i| self.in_region(room, i), ca, None, &others);
-                for &b in &doors[ka + 1..] {
-                    let Some(cb) = self.door_cell[b] else { continue };
-                    let cost = search.cost(cb);
-                    if cost.is_finite() {
-                        let key = (room, a.min(b), a.max(b));
-                        let mut cells = search.path_to(cb);
-                        if a > b {
-                            cells.reverse();
-                        }
-                        self.legs.insert(key, (cost, cells));
-                    }
-                }
-                self.search = search;
             }
         }
+        out
+    }
+
+    /// The cost field from every usable door over each of its rooms, and from them the
+    /// costs between the doors of each room.
+    fn find_fields(&mut self) {
+        let bounds = self.region_bounds();
+        let w = self.grid.width;
+        let mut search = std::mem::replace(&mut self.search, Search::new(0));
+        for room in self.topology.rooms.iter().map(|r| r.id).collect::<Vec<_>>() {
+            let Some(&(c0, r0, c1, r1)) = bounds.get(&room) else {
+                continue;
+            };
+            for &d in self.room_doors.get(&room).map_or(&[][..], |v| &v[..]) {
+                let Some(cell) = self.door_cell[d] else { continue };
+                search.run(&self.grid, &|i| self.in_region(room, i), cell, None, &[]);
+                let (fw, fh) = (c1 - c0, r1 - r0);
+                let mut cost = vec![f32::INFINITY; fw * fh];
+                for r in 0..fh {
+                    for c in 0..fw {
+                        cost[r * fw + c] = search.cost((r0 + r) * w + c0 + c) as f32;
+                    }
+                }
+                self.fields.insert(
+                    (room, d),
+                    Field {
+                        c0,
+                        r0,
+                        w: fw,
+                        h: fh,
+                        cost,
+                    },
+                );
+            }
+        }
+        self.search = search;
+        for (room, doors) in &self.room_doors {
+            for (k, &a) in doors.iter().enumerate() {
+                for &b in &doors[k + 1..] {
+                    let (Some(field), Some(cb)) = (self.fields.get(&(*room, a)), self.door_cell[b])
+                    else {
+                        continue;
+                    };
+                    let cost = f64::from(field.at(w, cb));
+                    if cost.is_finite() {
+                        self.legs.insert((*room, a.min(b), a.max(b)), cost);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cost from door `d` to cell `i` inside `room` (infinite where it has none).
+    fn field_cost(&self, room: u32, d: usize, i: usize) -> f64 {
+        self.fields
+            .get(&(room, d))
+            .map_or(f64::INFINITY, |f| f64::from(f.at(self.grid.width, i)))
+    }
+
+    /// The cells from `from` to door `d` inside `room`, down the door's field.
+    fn cells_to_door(&self, room: u32, d: usize, from: usize) -> Vec<usize> {
+        let Some(field) = self.fields.get(&(room, d)) else {
+            return Vec::new();
+        };
+        let w = self.grid.width;
+        grid_path::descend(
+            &self.grid,
+            &|i| self.in_region(room, i),
+            &|i| field.at(w, i),
+            from,
+        )
     }
 
     /// The room of a traversable cell: its label, else the nearest label within 1 m.
@@ -281,6 +396,21 @@ impl RouteMap {
         Ok(i)
     }
 
+    /// The travel cost from room `id`'s goal ([`RouteMap::room_goal`]) to each of its usable
+    /// doors it can reach, metres: the lengths of the edges of a route graph.
+    pub fn room_door_costs(&self, id: u32) -> Vec<(usize, f64)> {
+        let Some(start) = self.room_goal(id).ok().and_then(|g| self.grid.cell_of(g)) else {
+            return Vec::new();
+        };
+        self.room_doors
+            .get(&id)
+            .map_or(&[][..], |v| &v[..])
+            .iter()
+            .map(|&d| (d, self.field_cost(id, d, start)))
+            .filter(|(_, c)| c.is_finite())
+            .collect()
+    }
+
     /// A goal inside room `id`: its traversable cell nearest to the room's centroid.
     pub fn room_goal(&self, id: u32) -> Result<Point2, RouteError> {
         let room = self
@@ -321,7 +451,7 @@ impl RouteMap {
                 best = Some((search.cost(goal), search.path_to(goal), vec![room_a], Vec::new()));
             }
         }
-        let through = self.through_doors(&mut search, (start, room_a), (goal, room_b));
+        let through = self.through_doors((start, room_a), (goal, room_b));
         self.search = search;
         if let Some(t) = through {
             if best.as_ref().is_none_or(|b| t.0 < b.0) {
@@ -351,48 +481,36 @@ impl RouteMap {
         })
     }
 
-    /// The cheapest route through at least one door: the start's room searched to its
-    /// doors, the goal's room from its doors, the door graph between them.
+    /// The cheapest route through at least one door: the costs from the start to its
+    /// room's doors and from the goal's room's doors to the goal read off the doors' fields,
+    /// the door graph between them searched, the legs walked down the fields.
     #[allow(clippy::type_complexity)]
     fn through_doors(
         &self,
-        search: &mut Search,
         (start, room_a): (usize, u32),
         (goal, room_b): (usize, u32),
     ) -> Option<(f64, Vec<usize>, Vec<u32>, Vec<usize>)> {
         let doors_of = |room: u32| self.room_doors.get(&room).cloned().unwrap_or_default();
-        let (doors_a, doors_b) = (doors_of(room_a), doors_of(room_b));
-        let cells = |doors: &[usize]| -> Vec<usize> {
-            doors.iter().filter_map(|&d| self.door_cell[d]).collect()
-        };
-        search.run(&self.grid, &|i| self.in_region(room_a, i), start, None, &cells(&doors_a));
-        let first: Vec<(usize, f64, Vec<usize>)> = doors_a
-            .iter()
-            .filter_map(|&d| {
-                let c = self.door_cell[d]?;
-                let cost = search.cost(c);
-                cost.is_finite().then(|| (d, cost, search.path_to(c)))
-            })
+        let first: Vec<(usize, f64)> = doors_of(room_a)
+            .into_iter()
+            .map(|d| (d, self.field_cost(room_a, d, start)))
+            .filter(|(_, c)| c.is_finite())
             .collect();
-        search.run(&self.grid, &|i| self.in_region(room_b, i), goal, None, &cells(&doors_b));
-        let last: HashMap<usize, (f64, Vec<usize>)> = doors_b
-            .iter()
-            .filter_map(|&d| {
-                let c = self.door_cell[d]?;
-                let cost = search.cost(c);
-                cost.is_finite().then(|| (d, (cost, search.path_to(c))))
-            })
+        let last: HashMap<usize, f64> = doors_of(room_b)
+            .into_iter()
+            .map(|d| (d, self.field_cost(room_b, d, goal)))
+            .filter(|(_, c)| c.is_finite())
             .collect();
-        // Dijkstra over doors: state (door, the room it was entered from). Crossing a door
-        // costs nothing; going from door x to door y inside a room costs that leg.
+        // Dijkstra over doors. Crossing a door costs nothing; going from door x to door y
+        // inside a room costs that leg.
         let mut dist: HashMap<usize, f64> = HashMap::new();
         let mut prev: HashMap<usize, (Option<usize>, u32)> = HashMap::new();
         let mut open: Vec<(f64, usize)> = Vec::new();
-        for (d, cost, _) in &first {
-            if dist.get(d).is_none_or(|&c| *cost < c) {
-                dist.insert(*d, *cost);
-                prev.insert(*d, (None, room_a));
-                open.push((*cost, *d));
+        for &(d, cost) in &first {
+            if dist.get(&d).is_none_or(|&c| cost < c) {
+                dist.insert(d, cost);
+                prev.insert(d, (None, room_a));
+                open.push((cost, d));
             }
         }
         let mut done: Vec<usize> = Vec::new();
@@ -406,21 +524,18 @@ impl RouteMap {
             if best_end.is_some_and(|(b, _)| c >= b) {
                 break;
             }
-            if let Some((tail, _)) = last.get(&d) {
+            if let Some(tail) = last.get(&d) {
                 if best_end.is_none_or(|(b, _)| c + tail < b) {
                     best_end = Some((c + tail, d));
                 }
             }
             for room in self.topology.doors[d].rooms {
                 for &e in self.room_doors.get(&room).map_or(&[][..], |v| &v[..]) {
-                    if e == d {
-                        continue;
-                    }
-                    let Some((leg, _)) = self.legs.get(&(room, d.min(e), d.max(e))) else {
+                    let Some(leg) = self.legs.get(&(room, d.min(e), d.max(e))) else {
                         continue;
                     };
                     let nc = c + leg;
-                    if dist.get(&e).is_none_or(|&x| nc < x) {
+                    if e != d && dist.get(&e).is_none_or(|&x| nc < x) {
                         dist.insert(e, nc);
                         prev.insert(e, (Some(d), room));
                         open.push((nc, e));
@@ -431,10 +546,10 @@ impl RouteMap {
         let (total, end) = best_end?;
         // Walk back: doors from the last to the first, with the room before each.
         let mut doors = vec![end];
-        let mut rooms_before = Vec::new();
+        let mut rooms = Vec::new();
         let mut at = end;
         while let Some(&(p, room)) = prev.get(&at) {
-            rooms_before.push(room);
+            rooms.push(room);
             match p {
                 Some(p) => {
                     doors.push(p);
@@ -444,22 +559,16 @@ impl RouteMap {
             }
         }
         doors.reverse();
-        rooms_before.reverse();
-        let mut rooms = rooms_before;
+        rooms.reverse();
         rooms.push(room_b);
-        let (_, _, head) = first.iter().find(|(d, _, _)| *d == doors[0])?;
-        let mut cells = head.clone();
+        let mut cells = self.cells_to_door(room_a, doors[0], start);
         for (k, pair) in doors.windows(2).enumerate() {
-            let (a, b) = (pair[0], pair[1]);
-            let (_, leg) = self.legs.get(&(rooms[k + 1], a.min(b), a.max(b)))?;
-            let mut leg = leg.clone();
-            if a > b {
-                leg.reverse();
-            }
-            cells.extend(leg.into_iter().skip(1));
+            let from = self.door_cell[pair[0]]?;
+            cells.extend(self.cells_to_door(rooms[k + 1], pair[1], from).into_iter().skip(1));
         }
-        let (_, tail) = last.get(&end)?;
-        cells.extend(tail.iter().rev().skip(1));
+        let mut tail = self.cells_to_door(room_b, end, goal);
+        tail.reverse();
+        cells.extend(tail.into_iter().skip(1));
         Some((total, cells, rooms, doors))
     }
 
