@@ -80,11 +80,42 @@ enum What {
         #[arg(long)]
         json: bool,
     },
+    /// Routes on a map's grids against a simulated run's truth: random start and goal pairs
+    /// in different true rooms, at least 0.5 m from any true obstacle and reachable in the
+    /// truth; planned on the hybrid grid and on the planar grid alone, each path checked
+    /// for collisions with the true obstacles in the robot's height band (0-1.2 m) and
+    /// compared with the optimal path on the truth; a whole-building grid A* as the peer.
+    Route {
+        /// What `hybridmap map` wrote for the run.
+        map_dir: PathBuf,
+        /// The simulated run (its `truth/`).
+        run_dir: PathBuf,
+        /// Pairs to draw.
+        #[arg(long, default_value_t = 200)]
+        pairs: usize,
+        /// Seed of the draws.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The robot's radius, metres.
+        #[arg(long, default_value_t = 0.3, value_name = "M")]
+        radius: f64,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs `hybridmap eval`.
 pub fn run(args: &Args) -> Result<()> {
     match &args.what {
+        What::Route {
+            map_dir,
+            run_dir,
+            pairs,
+            seed,
+            radius,
+            json,
+        } => route(map_dir, run_dir, *pairs, *seed, *radius, *json),
         What::Trajectory {
             estimate,
             truth,
@@ -273,4 +304,60 @@ pub fn evaluate_rooms(
         rooms: room_scores,
         doors,
     })
+}
+
+/// `hybridmap eval route`.
+fn route(map_dir: &Path, run_dir: &Path, pairs: usize, seed: u64, radius: f64, json: bool) -> Result<()> {
+    use hybridmap::route_map::{Grid, load_route_map};
+    use hybridmap_eval::route::{score_routes, true_obstacles};
+    let limits = hybridmap_formats::motion_limits::MotionLimits::default();
+    let planar = |path: &Path| -> Result<Vec<(f64, hybridmap_geometry::Pose2)>> {
+        let mut poses: Vec<_> = read_tum(path, &limits)?
+            .iter()
+            .map(|p| (p.timestamp_s, p.planar()))
+            .collect();
+        poses.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(poses)
+    };
+    let alignment = evaluate_trajectory(
+        &planar(&map_dir.join("trajectory.tum"))?,
+        &planar(&run_dir.join("truth/trajectory.tum"))?,
+        0.02,
+        1.0,
+    )?
+    .alignment;
+    let world: hybridmap_eval::WorldTruth =
+        hybridmap::run_dir::read_json(&run_dir.join("truth/world.json"))?;
+    let frame = hybridmap_formats::map_server::read_map(&map_dir.join("map_hybrid.yaml"))?;
+    let obstacles = true_obstacles(&world, &alignment.inverse(), &frame);
+    let mut grids = vec![
+        ("hybrid".to_string(), load_route_map(map_dir, Grid::Hybrid, radius)?),
+        ("2d".to_string(), load_route_map(map_dir, Grid::Planar, radius)?),
+    ];
+    let scores = score_routes(&world, &alignment, &obstacles, &mut grids, pairs, seed);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&scores)?);
+        return Ok(());
+    }
+    println!(
+        "{} pairs in different true rooms, reachable in the truth, robot radius {} m",
+        scores.pairs, scores.radius_m
+    );
+    println!(
+        "{:<7} {:>7} {:>8} {:>10} {:>13} {:>15} {:>15}",
+        "grid", "found", "blocked", "colliding", "length/opt", "ms med/max", "A* ms med/max"
+    );
+    for (name, g) in &scores.grids {
+        println!(
+            "{:<7} {:>7} {:>8} {:>10} {:>13} {:>15} {:>15}",
+            name,
+            format!("{}/{}", g.found, g.pairs),
+            g.false_blocks,
+            g.colliding,
+            format!("{:.3}/{:.3}", g.length_ratio_median, g.length_ratio_p95),
+            format!("{:.2}/{:.2}", g.time_ms_median, g.time_ms_max),
+            format!("{:.1}/{:.1}", g.astar_ms_median, g.astar_ms_max),
+        );
+    }
+    Ok(())
 }

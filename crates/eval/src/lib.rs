@@ -16,6 +16,7 @@
 pub mod map;
 pub mod plane_map;
 pub mod planes;
+pub mod route;
 pub mod segmentation;
 pub mod topology;
 pub mod topology_truth;

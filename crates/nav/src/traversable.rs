@@ -19,8 +19,8 @@ pub struct Traversable {
     /// Per cell (row 0 at the bottom): the distance from its center to the nearest center
     /// of a cell that is not free (occupied or unknown), metres; 0 on such cells.
     pub clearance_m: Vec<f32>,
-    /// Per cell: whether the robot may stand there: free, and its disc (the radius plus
-    /// half a cell, for the blocked cell's extent) clear of every blocked cell.
+    /// Per cell: whether the robot may stand there: free, and at least the radius plus one
+    /// cell (for where in its cell an obstacle lies) from every blocked cell's center.
     pub ok: Vec<bool>,
     /// Per cell: free (occupancy below 20 %, as map_saver writes free cells).
     pub free: Vec<bool>,
@@ -44,7 +44,9 @@ impl Traversable {
             .into_iter()
             .map(|d2| (d2.sqrt() * res) as f32)
             .collect();
-        let need = radius_m + res / 2.0;
+        // The radius, and a cell for the grid itself: an obstacle may lie anywhere in its
+        // cell, up to a cell nearer than the centres say.
+        let need = radius_m + res;
         let ok = clearance_m.iter().map(|&c| f64::from(c) >= need).collect();
         Traversable {
             width: w,
@@ -138,7 +140,7 @@ mod tests {
             cells,
         };
         let t = Traversable::of(&map, 0.2);
-        // Column 15 is 5 cells (0.25 m) from the wall: 0.25 >= 0.2 + 0.025.
+        // Column 15 is 5 cells (0.25 m) from the wall: 0.25 >= 0.2 + 0.05.
         assert!(t.ok[5 * w + 15]);
         // Column 16 is 0.2 m from it: too close.
         assert!(!t.ok[5 * w + 16]);
