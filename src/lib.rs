@@ -8,6 +8,7 @@
 //! workspace crates; the hybrid pipeline that orders them in `hybridmap-pipeline`, and every
 //! comparison with the truth in `hybridmap-eval`.
 
+pub mod example_route;
 pub mod map_out;
 pub mod plan_world;
 pub mod planes_out;

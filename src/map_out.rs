@@ -19,14 +19,14 @@
 //! ```
 
 use crate::planes_out::PlanesJson;
-use crate::topology_out::{route_graph_geojson, rooms_png, topology_json, write_rooms_png};
-use hybridmap_formats::write_bytes_atomically;
-use hybridmap_nav::{RouteMap, Traversable};
+use crate::topology_out::{rooms_png, route_graph_geojson, topology_json, write_rooms_png};
 use anyhow::{Context, Result};
 use hybridmap_eval::MapEvaluation;
 use hybridmap_formats::map_server::{write_map, write_png};
 use hybridmap_formats::tum::{StampedPose, write_tum};
 use hybridmap_formats::write_atomically;
+use hybridmap_formats::write_bytes_atomically;
+use hybridmap_nav::{RouteMap, Traversable};
 use hybridmap_pipeline::HybridRun;
 use serde_json::{Value, json};
 use std::path::Path;

@@ -62,11 +62,18 @@ pub fn load_route_map(dir: &Path, grid: Grid, radius_m: f64) -> Result<RouteMap>
         .rev()
         .flat_map(|r| labels[r * w..(r + 1) * w].iter().copied())
         .collect();
-    Ok(RouteMap::new(Traversable::of(&map, radius_m), labels, topology))
+    Ok(RouteMap::new(
+        Traversable::of(&map, radius_m),
+        labels,
+        topology,
+    ))
 }
 
 fn xy(p: Point2) -> [f64; 2] {
-    [(p.x * 1000.0).round() / 1000.0, (p.y * 1000.0).round() / 1000.0]
+    [
+        (p.x * 1000.0).round() / 1000.0,
+        (p.y * 1000.0).round() / 1000.0,
+    ]
 }
 
 /// A route as `hybridmap route` writes it.

@@ -194,7 +194,10 @@ fn the_pipeline_finds_both_rooms_the_door_the_hidden_wall_and_the_table() {
     let discs = html.matches("fill=\"rgb(0,150,160)\"").count();
     assert_eq!(discs, 3 * stops, "{discs} discs for {stops} stops");
     assert!(html.contains(".key .item { white-space: nowrap;"));
-    assert!(!html.contains("class=\"sw\"></span>"), "a swatch with no style");
+    assert!(
+        !html.contains("class=\"sw\"></span>"),
+        "a swatch with no style"
+    );
     screenshot_if_chromium(&out.join("report.html"), tmp.path());
 
     // Same run, same seed: the same maps and graph.

@@ -224,7 +224,12 @@ fn a_floor_plan_is_segmented_furnished_toured_and_mapped() {
         let plan = tmp.path().join(format!("plan{seed}.png"));
         let furnished = tmp.path().join(format!("plan{seed}_furnitures.png"));
         write_grey_png(&plan, plan_px.width, plan_px.height, &plan_px.plain);
-        write_grey_png(&furnished, plan_px.width, plan_px.height, &plan_px.furnished);
+        write_grey_png(
+            &furnished,
+            plan_px.width,
+            plan_px.height,
+            &plan_px.furnished,
+        );
         let run = tmp.path().join(format!("run{seed}"));
         let o = hybridmap(&[
             "simulate",
@@ -245,7 +250,8 @@ fn a_floor_plan_is_segmented_furnished_toured_and_mapped() {
             .iter()
             .filter_map(|stop| {
                 let (x, y) = (stop.pose.x, stop.pose.y);
-                plan_px.rooms
+                plan_px
+                    .rooms
                     .iter()
                     .position(|r| r[0] < x && x < r[2] && r[1] < y && y < r[3])
             })
@@ -272,8 +278,16 @@ fn a_floor_plan_is_segmented_furnished_toured_and_mapped() {
     assert!(o.status.success(), "{}", stderr(&o));
     let topology = &json(&out.join("evaluation.json"))["topology"];
     let n_rooms = 3;
-    assert_eq!(topology["rooms_found"].as_u64(), Some(n_rooms), "{topology}");
-    assert_eq!(topology["doors_found"].as_u64(), Some(n_rooms - 1), "{topology}");
+    assert_eq!(
+        topology["rooms_found"].as_u64(),
+        Some(n_rooms),
+        "{topology}"
+    );
+    assert_eq!(
+        topology["doors_found"].as_u64(),
+        Some(n_rooms - 1),
+        "{topology}"
+    );
 }
 
 /// A plan whose rooms the robot cannot all reach is toured where it can go, with a warning
@@ -299,7 +313,11 @@ fn rooms_out_of_reach_are_left_out_with_a_warning() {
     let o = hybridmap(&["simulate", "--world", s(&plan), "--out", s(&run)]);
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
-    assert_eq!(err.matches("left out of the tour: room").count(), 1, "{err}");
+    assert_eq!(
+        err.matches("left out of the tour: room").count(),
+        1,
+        "{err}"
+    );
     let index: SweepIndex = read_json(&run.join("sweeps.json")).expect("sweeps.json");
     assert_eq!(index.stops.len(), 1);
 }

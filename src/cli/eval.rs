@@ -307,7 +307,14 @@ pub fn evaluate_rooms(
 }
 
 /// `hybridmap eval route`.
-fn route(map_dir: &Path, run_dir: &Path, pairs: usize, seed: u64, radius: f64, json: bool) -> Result<()> {
+fn route(
+    map_dir: &Path,
+    run_dir: &Path,
+    pairs: usize,
+    seed: u64,
+    radius: f64,
+    json: bool,
+) -> Result<()> {
     use hybridmap::route_map::{Grid, load_route_map};
     use hybridmap_eval::route::{score_routes, true_obstacles};
     let limits = hybridmap_formats::motion_limits::MotionLimits::default();
@@ -331,8 +338,14 @@ fn route(map_dir: &Path, run_dir: &Path, pairs: usize, seed: u64, radius: f64, j
     let frame = hybridmap_formats::map_server::read_map(&map_dir.join("map_hybrid.yaml"))?;
     let obstacles = true_obstacles(&world, &alignment.inverse(), &frame);
     let mut grids = vec![
-        ("hybrid".to_string(), load_route_map(map_dir, Grid::Hybrid, radius)?),
-        ("2d".to_string(), load_route_map(map_dir, Grid::Planar, radius)?),
+        (
+            "hybrid".to_string(),
+            load_route_map(map_dir, Grid::Hybrid, radius)?,
+        ),
+        (
+            "2d".to_string(),
+            load_route_map(map_dir, Grid::Planar, radius)?,
+        ),
     ];
     let scores = score_routes(&world, &alignment, &obstacles, &mut grids, pairs, seed);
     if json {

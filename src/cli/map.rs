@@ -72,10 +72,22 @@ pub fn map_run(
         .ok()
         .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .unwrap_or_else(|| run.display().to_string());
-    let html = report_html(&name, &result, evaluation.as_ref())?;
+    let example = hybridmap::example_route::example_route(
+        &result,
+        loaded.truth.as_ref().zip(evaluation.as_ref()),
+    );
+    let html = report_html(&name, &result, evaluation.as_ref(), example.as_ref())?;
     write_outputs(out, replace, &result, evaluation.as_ref(), &html)?;
     let write_s = t.elapsed().as_secs_f64();
     print_summary(&result, evaluation.as_ref(), [load_s, eval_s, write_s]);
+    if let Some(e) = &example {
+        println!(
+            "route        example {}: hybrid {}; 2D alone {}",
+            e.between,
+            e.hybrid.describe(),
+            e.planar.describe()
+        );
+    }
     println!("wrote        {}", hybridmap_formats::out_dir::contents(out));
     println!("report       {}", out.join("report.html").display());
     Ok((result, evaluation))

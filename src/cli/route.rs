@@ -15,10 +15,20 @@ pub struct Args {
     #[arg(value_name = "MAP_DIR")]
     pub map_dir: PathBuf,
     /// The start, `x,y` in the map frame, metres.
-    #[arg(long, value_delimiter = ',', value_name = "X,Y", required_unless_present = "queries")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "X,Y",
+        required_unless_present = "queries"
+    )]
     pub from: Option<Vec<f64>>,
     /// The goal, `x,y` in the map frame, metres.
-    #[arg(long, value_delimiter = ',', value_name = "X,Y", conflicts_with = "to_room")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "X,Y",
+        conflicts_with = "to_room"
+    )]
     pub to: Option<Vec<f64>>,
     /// The goal: a room of the map, by id (its place nearest to its centroid).
     #[arg(long, value_name = "ID")]

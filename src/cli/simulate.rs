@@ -2,9 +2,9 @@
 
 use super::progress::Bars;
 use anyhow::{Context, Result};
+use hybridmap::plan_world::segmented_plan_world;
 use hybridmap::run_dir::{RunSummary, write_run};
 use hybridmap_sim::{SimConfig, SimulatedRun, simulate};
-use hybridmap::plan_world::segmented_plan_world;
 use hybridmap_world::{EMBEDDED_WORLDS, FloorPlan, World, embedded_world};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -48,7 +48,11 @@ pub struct Args {
 
 /// Loads an embedded world by name, a world file, or a floor plan (map_server YAML or image)
 /// segmented into rooms and extruded into walls, furnished from `plan_furniture` if given.
-pub fn load_world(spec: &str, plan_resolution_m: f64, plan_furniture: Option<&Path>) -> Result<World> {
+pub fn load_world(
+    spec: &str,
+    plan_resolution_m: f64,
+    plan_furniture: Option<&Path>,
+) -> Result<World> {
     if let Some(text) = embedded_world(spec) {
         refuse_furniture(plan_furniture, spec)?;
         return Ok(World::from_toml(text, spec)?);

@@ -340,7 +340,12 @@ pub fn generated_plan(rooms: usize, seed: u64) -> GeneratedPlan {
         let (tw, td) = (px(1.4), px(0.7));
         let tc = rng.random_range(rx0 + 10..rx1 - 10 - tw);
         let tr = rng.random_range(ry0 + 20..ry1 - 10 - td);
-        for (lc, lr) in [(tc, tr), (tc + tw - 2, tr), (tc, tr + td - 2), (tc + tw - 2, tr + td - 2)] {
+        for (lc, lr) in [
+            (tc, tr),
+            (tc + tw - 2, tr),
+            (tc, tr + td - 2),
+            (tc + tw - 2, tr + td - 2),
+        ] {
             set(&mut furnished, lc, lr, lc + 2, lr + 2, 100);
         }
     }

@@ -22,7 +22,11 @@ pub const PAIR_CLEARANCE_M: f64 = 0.5;
 /// The true obstacles in the robot's height band on the grid of `frame` (its size,
 /// resolution and origin, map frame), `map_from_world` placing the world in the map: 100
 /// where a surface in the band lies over a cell, 0 elsewhere.
-pub fn true_obstacles(world: &WorldTruth, map_from_world: &Pose2, frame: &OccupancyMap) -> OccupancyMap {
+pub fn true_obstacles(
+    world: &WorldTruth,
+    map_from_world: &Pose2,
+    frame: &OccupancyMap,
+) -> OccupancyMap {
     let (w, h) = (frame.width, frame.height);
     let res = frame.resolution_m;
     let mut cells = vec![0i8; w * h];
@@ -43,7 +47,9 @@ pub fn true_obstacles(world: &WorldTruth, map_from_world: &Pose2, frame: &Occupa
         let (z0, z1) = s
             .polygon
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.z), b.max(p.z)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.z), b.max(p.z))
+            });
         // Faces lying on the floor are no obstacle; faces wholly above the band neither.
         if z1 <= ROBOT_BAND_M.0 + 0.02 || z0 > ROBOT_BAND_M.1 {
             continue;
@@ -51,9 +57,19 @@ pub fn true_obstacles(world: &WorldTruth, map_from_world: &Pose2, frame: &Occupa
         let pts: Vec<(f64, f64)> = s.polygon.iter().map(|p| to_grid(p.x, p.y)).collect();
         if s.plane.normal.z.abs() > 0.7 {
             // A horizontal face in the band (a table top, a seat): filled.
-            let (c0, c1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-            let (r0, r1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
-            let poly = hybridmap_geometry::Polygon2::new(pts.iter().map(|&(c, r)| Point2::new(c, r)).collect());
+            let (c0, c1) = pts
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p.0), b.max(p.0))
+                });
+            let (r0, r1) = pts
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p.1), b.max(p.1))
+                });
+            let poly = hybridmap_geometry::Polygon2::new(
+                pts.iter().map(|&(c, r)| Point2::new(c, r)).collect(),
+            );
             for r in (r0.floor().max(0.0) as usize)..=(r1.ceil().max(0.0) as usize).min(h) {
                 for c in (c0.floor().max(0.0) as usize)..=(c1.ceil().max(0.0) as usize).min(w) {
                     if poly.contains(&Point2::new(c as f64 + 0.5, r as f64 + 0.5)) {
@@ -85,6 +101,19 @@ pub fn true_obstacles(world: &WorldTruth, map_from_world: &Pose2, frame: &Occupa
         origin: frame.origin,
         cells,
     }
+}
+
+/// Whether `path` (map frame), swept by a disc of `radius_m`, meets a true obstacle in the
+/// robot's band (see [`true_obstacles`] for `frame` and `world_from_map`).
+pub fn collides_with_truth(
+    world: &WorldTruth,
+    world_from_map: &Pose2,
+    frame: &OccupancyMap,
+    path: &[Point2],
+    radius_m: f64,
+) -> bool {
+    let obstacles = true_obstacles(world, &world_from_map.inverse(), frame);
+    collision(&Traversable::of(&obstacles, radius_m), path, radius_m).is_some()
 }
 
 /// How the routes of one grid did.
@@ -139,10 +168,16 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 fn collision(truth: &Traversable, path: &[Point2], radius_m: f64) -> Option<Point2> {
     let limit = (radius_m - truth.resolution_m / 2.0) as f32;
     path.windows(2).find_map(|w| {
-        let n = ((w[1] - w[0]).norm() / (truth.resolution_m / 2.0)).ceil().max(1.0) as usize;
-        (0..=n).map(|k| w[0] + (w[1] - w[0]) * (k as f64 / n as f64)).find(|&p| {
-            truth.cell_of(p).is_none_or(|i| truth.clearance_m[i] < limit)
-        })
+        let n = ((w[1] - w[0]).norm() / (truth.resolution_m / 2.0))
+            .ceil()
+            .max(1.0) as usize;
+        (0..=n)
+            .map(|k| w[0] + (w[1] - w[0]) * (k as f64 / n as f64))
+            .find(|&p| {
+                truth
+                    .cell_of(p)
+                    .is_none_or(|i| truth.clearance_m[i] < limit)
+            })
     })
 }
 
@@ -164,10 +199,16 @@ pub fn score_routes(
     let mut search = Search::new(n);
     let room_of = |p: Point2| {
         let w = world_from_map.transform_point(p);
-        world.rooms.iter().find(|r| {
-            hybridmap_geometry::Polygon2::new(r.polygon.iter().map(|q| Point2::new(q[0], q[1])).collect())
+        world
+            .rooms
+            .iter()
+            .find(|r| {
+                hybridmap_geometry::Polygon2::new(
+                    r.polygon.iter().map(|q| Point2::new(q[0], q[1])).collect(),
+                )
                 .contains(&w)
-        }).map(|r| r.id)
+            })
+            .map(|r| r.id)
     };
     let candidates: Vec<usize> = (0..n)
         .filter(|&i| f64::from(truth.clearance_m[i]) >= PAIR_CLEARANCE_M + truth.resolution_m / 2.0)

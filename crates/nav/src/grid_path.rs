@@ -102,9 +102,8 @@ impl Search {
     ) {
         self.reset();
         let goal_at = goal.map(|g| t.center(g));
-        let heuristic = |i: usize| -> f32 {
-            goal_at.map_or(0.0, |g| (t.center(i) - g).norm() as f32 * 0.999)
-        };
+        let heuristic =
+            |i: usize| -> f32 { goal_at.map_or(0.0, |g| (t.center(i) - g).norm() as f32 * 0.999) };
         let mut left: Vec<usize> = targets.to_vec();
         self.cost[start] = 0.0;
         self.touched.push(start as u32);
@@ -304,7 +303,10 @@ mod tests {
         let corner = Point2::new(2.5, 2.2 + 0.225);
         let optimum = (corner - t.center(sa)).norm() + (t.center(sb) - corner).norm();
         let len = length_m(&path);
-        assert!(len >= optimum - 0.1 && len <= optimum * 1.03, "{len} vs {optimum}");
+        assert!(
+            len >= optimum - 0.1 && len <= optimum * 1.03,
+            "{len} vs {optimum}"
+        );
         for w in path.windows(2) {
             assert!(t.line_ok(w[0], w[1]));
         }

@@ -133,6 +133,9 @@ pub struct RouteMap {
     search: Search,
 }
 
+/// A route found, before it is shortened: its cost, cells, rooms and doors.
+type Candidate = (f64, Vec<usize>, Vec<u32>, Vec<usize>);
+
 /// Costs over a window of the grid (cells outside it cost infinity).
 struct Field {
     c0: usize,
@@ -158,7 +161,11 @@ const DOOR_HALO_M: f64 = 0.3;
 
 /// Per cell: 1 + the index of the nearest door (with a cell) whose middle is within the
 /// robot's radius plus [`DOOR_HALO_M`], 0 for none.
-fn doors_near(grid: &Traversable, topology: &TopologicalMap, door_cell: &[Option<usize>]) -> Vec<u32> {
+fn doors_near(
+    grid: &Traversable,
+    topology: &TopologicalMap,
+    door_cell: &[Option<usize>],
+) -> Vec<u32> {
     let (w, h) = (grid.width, grid.height);
     let mut out = vec![0u32; w * h];
     let mut best = vec![f64::INFINITY; w * h];
@@ -169,7 +176,9 @@ fn doors_near(grid: &Traversable, topology: &TopologicalMap, door_cell: &[Option
             continue;
         }
         let mid = door.segment.midpoint();
-        let Some(center) = grid.cell_of(mid) else { continue };
+        let Some(center) = grid.cell_of(mid) else {
+            continue;
+        };
         let (cc, cr) = ((center % w) as i64, (center / w) as i64);
         for dr in -k..=k {
             for dc in -k..=k {
@@ -286,7 +295,9 @@ impl RouteMap {
                 continue;
             };
             for &d in self.room_doors.get(&room).map_or(&[][..], |v| &v[..]) {
-                let Some(cell) = self.door_cell[d] else { continue };
+                let Some(cell) = self.door_cell[d] else {
+                    continue;
+                };
                 search.run(&self.grid, &|i| self.in_region(room, i), cell, None, &[]);
                 let (fw, fh) = (c1 - c0, r1 - r0);
                 let mut cost = vec![f32::INFINITY; fw * fh];
@@ -440,15 +451,30 @@ impl RouteMap {
     pub fn route(&mut self, from: Point2, to: Point2) -> Result<Route, RouteError> {
         let start = self.checked_cell("start", from)?;
         let goal = self.checked_cell("goal", to)?;
-        let no_room = |what, p: Point2| RouteError::NoRoom { what, x: p.x, y: p.y };
+        let no_room = |what, p: Point2| RouteError::NoRoom {
+            what,
+            x: p.x,
+            y: p.y,
+        };
         let room_a = self.room_of(start).ok_or(no_room("start", from))?;
         let room_b = self.room_of(goal).ok_or(no_room("goal", to))?;
         let mut search = std::mem::replace(&mut self.search, Search::new(0));
-        let mut best: Option<(f64, Vec<usize>, Vec<u32>, Vec<usize>)> = None;
+        let mut best: Option<Candidate> = None;
         if room_a == room_b {
-            search.run(&self.grid, &|i| self.in_region(room_a, i), start, Some(goal), &[]);
+            search.run(
+                &self.grid,
+                &|i| self.in_region(room_a, i),
+                start,
+                Some(goal),
+                &[],
+            );
             if search.cost(goal).is_finite() {
-                best = Some((search.cost(goal), search.path_to(goal), vec![room_a], Vec::new()));
+                best = Some((
+                    search.cost(goal),
+                    search.path_to(goal),
+                    vec![room_a],
+                    Vec::new(),
+                ));
             }
         }
         let through = self.through_doors((start, room_a), (goal, room_b));
@@ -484,12 +510,11 @@ impl RouteMap {
     /// The cheapest route through at least one door: the costs from the start to its
     /// room's doors and from the goal's room's doors to the goal read off the doors' fields,
     /// the door graph between them searched, the legs walked down the fields.
-    #[allow(clippy::type_complexity)]
     fn through_doors(
         &self,
         (start, room_a): (usize, u32),
         (goal, room_b): (usize, u32),
-    ) -> Option<(f64, Vec<usize>, Vec<u32>, Vec<usize>)> {
+    ) -> Option<Candidate> {
         let doors_of = |room: u32| self.room_doors.get(&room).cloned().unwrap_or_default();
         let first: Vec<(usize, f64)> = doors_of(room_a)
             .into_iter()
@@ -564,7 +589,11 @@ impl RouteMap {
         let mut cells = self.cells_to_door(room_a, doors[0], start);
         for (k, pair) in doors.windows(2).enumerate() {
             let from = self.door_cell[pair[0]]?;
-            cells.extend(self.cells_to_door(rooms[k + 1], pair[1], from).into_iter().skip(1));
+            cells.extend(
+                self.cells_to_door(rooms[k + 1], pair[1], from)
+                    .into_iter()
+                    .skip(1),
+            );
         }
         let mut tail = self.cells_to_door(room_b, end, goal);
         tail.reverse();
@@ -583,7 +612,11 @@ impl RouteMap {
                 if self.usable[d] != Usable::Yes || !door.rooms.contains(&room) {
                     continue;
                 }
-                let other = if door.rooms[0] == room { door.rooms[1] } else { door.rooms[0] };
+                let other = if door.rooms[0] == room {
+                    door.rooms[1]
+                } else {
+                    door.rooms[0]
+                };
                 if !reached.contains(&other) {
                     reached.push(other);
                 }
@@ -679,7 +712,8 @@ mod tests {
         }
         // Up to each door's inflated lower jamb, then down: within a few percent of that.
         let jamb = |x: f64| Point2::new(x, 1.5 - 0.5 + 0.3 + 0.05);
-        let optimum = (jamb(4.1) - a).norm() + (jamb(8.2) - jamb(4.2)).norm() + (b - jamb(8.3)).norm();
+        let optimum =
+            (jamb(4.1) - a).norm() + (jamb(8.2) - jamb(4.2)).norm() + (b - jamb(8.3)).norm();
         assert!(
             route.length_m <= optimum * 1.05 && route.length_m >= 9.9,
             "{} vs {optimum}",
@@ -703,7 +737,10 @@ mod tests {
         let text = e.to_string();
         assert!(text.contains("narrower than the robot's 0.60 m"), "{text}");
         // The second room is still reached.
-        assert!(map.route(Point2::new(1.0, 1.5), Point2::new(6.0, 1.5)).is_ok());
+        assert!(
+            map.route(Point2::new(1.0, 1.5), Point2::new(6.0, 1.5))
+                .is_ok()
+        );
     }
 
     #[test]
@@ -713,7 +750,10 @@ mod tests {
         for (bad, what) in [
             (Point2::new(-1.0, 1.5), "outside the map"),
             (Point2::new(4.12, 0.3), "in an obstacle"),
-            (Point2::new(3.95, 0.3), "too close for a robot of radius 0.3 m"),
+            (
+                Point2::new(3.95, 0.3),
+                "too close for a robot of radius 0.3 m",
+            ),
         ] {
             let e = map.route(ok, bad).expect_err("an error").to_string();
             assert!(e.contains(what) && e.contains("goal"), "{e}");

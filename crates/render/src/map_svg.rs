@@ -9,6 +9,9 @@ use std::fmt::Write as _;
 /// The colour of the robot's path and its stops.
 pub const PATH_COLOUR: &str = "rgb(0,150,160)";
 
+/// The colour of a planned route.
+pub const ROUTE_COLOUR: &str = "rgb(200,0,200)";
+
 /// The drawing frame of one map.
 #[derive(Debug, Clone)]
 pub struct MapCanvas {
@@ -117,9 +120,8 @@ impl MapCanvas {
         );
         // Grid-aligned ticks: the map frame's coordinate of each column and row edge.
         let (ox, oy) = (self.origin.x, self.origin.y);
-        let style = format!(
-            "font-size=\"{f:.1}\" font-family=\"sans-serif\" fill=\"rgb(60,60,60)\""
-        );
+        let style =
+            format!("font-size=\"{f:.1}\" font-family=\"sans-serif\" fill=\"rgb(60,60,60)\"");
         let mut v = (ox / step).ceil() * step;
         while v <= ox + w_m + 1e-9 {
             let x = x0 + (v - ox) / res;
@@ -172,6 +174,36 @@ impl MapCanvas {
         )
     }
 
+    /// A planned route: a thick line from a ring at its start to a disc at its goal.
+    pub fn route(&self, path: &[Point2]) -> String {
+        let sw = self.stroke();
+        let pts: Vec<String> = path
+            .iter()
+            .map(|&p| {
+                let (x, y) = self.to_svg(p);
+                format!("{x:.1},{y:.1}")
+            })
+            .collect();
+        let mut s = format!(
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{ROUTE_COLOUR}\" stroke-width=\"{:.2}\" \
+             stroke-linejoin=\"round\" stroke-linecap=\"round\"/>\n",
+            pts.join(" "),
+            3.0 * sw
+        );
+        if let (Some(&a), Some(&b)) = (path.first(), path.last()) {
+            let ((ax, ay), (bx, by)) = (self.to_svg(a), self.to_svg(b));
+            let _ = writeln!(
+                s,
+                "<circle cx=\"{ax:.1}\" cy=\"{ay:.1}\" r=\"{:.1}\" fill=\"white\" stroke=\"{ROUTE_COLOUR}\" \
+                 stroke-width=\"{:.2}\"/><circle cx=\"{bx:.1}\" cy=\"{by:.1}\" r=\"{:.1}\" fill=\"{ROUTE_COLOUR}\"/>",
+                0.5 * self.font,
+                2.0 * sw,
+                0.5 * self.font
+            );
+        }
+        s
+    }
+
     /// The robot's path as a line and its scan stops as numbered discs.
     pub fn path(&self, path: &[Point2], stops: &[(usize, Point2)]) -> String {
         let (f, sw) = (self.font, self.stroke());
@@ -214,8 +246,18 @@ mod tests {
 
     #[test]
     fn ticks_are_round_and_few() {
-        for (extent, step) in [(0.3, 0.05), (7.0, 1.0), (12.0, 2.0), (40.0, 5.0), (113.0, 20.0)] {
-            assert!((tick_step_m(extent) - step).abs() < 1e-12, "{extent}: {}", tick_step_m(extent));
+        for (extent, step) in [
+            (0.3, 0.05),
+            (7.0, 1.0),
+            (12.0, 2.0),
+            (40.0, 5.0),
+            (113.0, 20.0),
+        ] {
+            assert!(
+                (tick_step_m(extent) - step).abs() < 1e-12,
+                "{extent}: {}",
+                tick_step_m(extent)
+            );
             assert!(extent / tick_step_m(extent) <= 8.0 + 1e-9);
         }
         assert_eq!(metres(2.50), "2.5");

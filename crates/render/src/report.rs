@@ -89,7 +89,10 @@ fn evaluation_table(s: &mut String, e: &MapEvaluation, shown_2d: &[(u32, u32)]) 
     s.push_str("</table>\n<h3>Rooms</h3>\n<table>\n<tr><th>true room</th><th>2D alone: room</th><th>IoU</th><th>hybrid: room</th><th>IoU</th></tr>\n");
     let shown = |id: Option<u32>| match id {
         Some(id) => {
-            let shown = shown_2d.iter().find(|(a, _)| *a == id).map_or(id, |(_, b)| *b);
+            let shown = shown_2d
+                .iter()
+                .find(|(a, _)| *a == id)
+                .map_or(id, |(_, b)| *b);
             shown.to_string()
         }
         None => "none".into(),
@@ -234,6 +237,7 @@ pub fn report_html(
     run_name: &str,
     run: &HybridRun,
     evaluation: Option<&MapEvaluation>,
+    example: Option<&crate::ExampleRoute>,
 ) -> Result<String, RenderError> {
     let mut s = String::new();
     let _ = write!(
@@ -278,8 +282,11 @@ figcaption {{ font-size: 0.9em; margin-top: 0.2em; }}
     grid_maps(
         &mut s,
         run,
-        &png_data_uri(w, h, grid_rgb(&run.map_2d))?,
-        &png_data_uri(w, h, hybrid_rgb(&run.hybrid))?,
+        (
+            &png_data_uri(w, h, grid_rgb(&run.map_2d))?,
+            &png_data_uri(w, h, hybrid_rgb(&run.hybrid))?,
+        ),
+        example,
     );
     topological_maps(&mut s, run, &shown_2d)?;
     stop_planes(&mut s, run);

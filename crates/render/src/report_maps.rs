@@ -5,8 +5,9 @@
 use crate::RenderError;
 use crate::colours::label_colour;
 use crate::escape;
-use crate::map_svg::{MapCanvas, PATH_COLOUR, tick_step_m};
+use crate::map_svg::{MapCanvas, PATH_COLOUR, ROUTE_COLOUR, tick_step_m};
 use crate::topology_svg::{DOOR_COLOUR, GRAPH_COLOUR, map_image, topology_overlay};
+use crate::{ExampleLeg, ExampleRoute};
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_geometry::Point2;
 use hybridmap_pipeline::HybridRun;
@@ -67,7 +68,11 @@ fn path_items() -> Vec<(Swatch, &'static str)> {
 fn path_points(run: &HybridRun) -> Vec<Point2> {
     let t = &run.slam.trajectory;
     let step = t.len().div_ceil(2000).max(1);
-    let mut pts: Vec<Point2> = t.iter().step_by(step).map(|(_, p)| p.translation()).collect();
+    let mut pts: Vec<Point2> = t
+        .iter()
+        .step_by(step)
+        .map(|(_, p)| p.translation())
+        .collect();
     if let Some((_, last)) = t.last() {
         pts.push(last.translation());
     }
@@ -82,17 +87,22 @@ fn stop_points(run: &HybridRun) -> Vec<(usize, Point2)> {
         .collect()
 }
 
-/// One grid as a figure: its image, the path and the stops, axes and a scale bar.
+/// One grid as a figure: its image, the path and the stops, the example route if any, axes
+/// and a scale bar.
 fn grid_figure(
     run: &HybridRun,
     map: &OccupancyMap,
     png_uri: &str,
     title: &str,
+    route: Option<&ExampleLeg>,
 ) -> String {
     let canvas = MapCanvas::of(map);
     let mut s = canvas.open(title);
     s.push_str(&canvas.image(png_uri));
     s.push_str(&canvas.path(&path_points(run), &stop_points(run)));
+    if let Some(ExampleLeg::Found { path, .. }) = route {
+        s.push_str(&canvas.route(path));
+    }
     s.push_str(&canvas.axes());
     s.push_str("</svg>");
     s
@@ -102,16 +112,40 @@ fn grid_figure(
 pub(crate) fn grid_maps(
     s: &mut String,
     run: &HybridRun,
-    planar_png: &str,
-    hybrid_png: &str,
+    (planar_png, hybrid_png): (&str, &str),
+    example: Option<&ExampleRoute>,
 ) {
-    s.push_str("<h2>Grid maps</h2>\n<div class=\"pair\">\n");
+    s.push_str("<h2>Grid maps</h2>\n");
+    if let Some(e) = example {
+        let _ = writeln!(
+            s,
+            "<p>An example route, {}, for a robot of radius 0.3 m: on the planar grid alone {}; \
+             on the hybrid grid {}.</p>",
+            escape(&e.between),
+            escape(&e.planar.describe()),
+            escape(&e.hybrid.describe())
+        );
+    }
+    s.push_str("<div class=\"pair\">\n");
+    let path_items = || {
+        let mut items = path_items();
+        if example.is_some() {
+            items.push((Swatch::Line(ROUTE_COLOUR.into()), "example route"));
+        }
+        items
+    };
     let mut items = cell_items();
     items.extend(path_items());
     let _ = writeln!(
         s,
         "<figure>{}<figcaption>The planar SLAM grid ({} x {} cells of {} m){}</figcaption></figure>",
-        grid_figure(run, &run.map_2d, planar_png, "planar grid"),
+        grid_figure(
+            run,
+            &run.map_2d,
+            planar_png,
+            "planar grid",
+            example.map(|e| &e.planar)
+        ),
         run.map_2d.width,
         run.map_2d.height,
         run.map_2d.resolution_m,
@@ -120,14 +154,26 @@ pub(crate) fn grid_maps(
     let mut items = cell_items();
     items.extend([
         (Swatch::Fill("rgb(220,30,30)".into()), "3D walls"),
-        (Swatch::Fill("rgb(240,150,30)".into()), "3D obstacles (table tops, shelves)"),
-        (Swatch::Fill("rgb(120,190,240)".into()), "rejected: seen through"),
+        (
+            Swatch::Fill("rgb(240,150,30)".into()),
+            "3D obstacles (table tops, shelves)",
+        ),
+        (
+            Swatch::Fill("rgb(120,190,240)".into()),
+            "rejected: seen through",
+        ),
     ]);
     items.extend(path_items());
     let _ = writeln!(
         s,
         "<figure>{}<figcaption>The hybrid grid: the planar grid with what the 3D scans add{}</figcaption></figure>\n</div>",
-        grid_figure(run, &run.map_2d, hybrid_png, "hybrid grid"),
+        grid_figure(
+            run,
+            &run.map_2d,
+            hybrid_png,
+            "hybrid grid",
+            example.map(|e| &e.hybrid)
+        ),
         legend(&items)
     );
 }
@@ -135,7 +181,10 @@ pub(crate) fn grid_maps(
 /// For each room of `topology_2d`, the id it is shown with: that of the hybrid room it
 /// overlaps most (rectangle IoU at least 0.3, best pairs first, one to one), else a new id
 /// after the hybrid map's.
-pub(crate) fn shown_ids_2d(topology_2d: &TopologicalMap, topology: &TopologicalMap) -> Vec<(u32, u32)> {
+pub(crate) fn shown_ids_2d(
+    topology_2d: &TopologicalMap,
+    topology: &TopologicalMap,
+) -> Vec<(u32, u32)> {
     let mut pairs = Vec::new();
     for a in &topology_2d.rooms {
         let ra = a.rectangle.polygon();
@@ -147,7 +196,8 @@ pub(crate) fn shown_ids_2d(topology_2d: &TopologicalMap, topology: &TopologicalM
         }
     }
     pairs.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
-    let mut shown: Vec<(u32, Option<u32>)> = topology_2d.rooms.iter().map(|r| (r.id, None)).collect();
+    let mut shown: Vec<(u32, Option<u32>)> =
+        topology_2d.rooms.iter().map(|r| (r.id, None)).collect();
     let mut taken: Vec<u32> = Vec::new();
     for (_, a, b) in pairs {
         let Some(entry) = shown.iter_mut().find(|(id, _)| *id == a) else {
@@ -175,7 +225,12 @@ pub(crate) fn shown_ids_2d(topology_2d: &TopologicalMap, topology: &TopologicalM
 
 /// `topology` with its rooms renumbered by `shown` (`(id, shown id)`).
 fn renumbered(topology: &TopologicalMap, shown: &[(u32, u32)]) -> TopologicalMap {
-    let id = |old: u32| shown.iter().find(|(a, _)| *a == old).map_or(old, |(_, b)| *b);
+    let id = |old: u32| {
+        shown
+            .iter()
+            .find(|(a, _)| *a == old)
+            .map_or(old, |(_, b)| *b)
+    };
     let mut t = topology.clone();
     for r in &mut t.rooms {
         r.id = id(r.id);
@@ -187,7 +242,11 @@ fn renumbered(topology: &TopologicalMap, shown: &[(u32, u32)]) -> TopologicalMap
 }
 
 /// The topology on its grid as a figure.
-fn topology_figure(map: &OccupancyMap, topo: &TopologicalMap, title: &str) -> Result<String, RenderError> {
+fn topology_figure(
+    map: &OccupancyMap,
+    topo: &TopologicalMap,
+    title: &str,
+) -> Result<String, RenderError> {
     let canvas = MapCanvas::of(map);
     let mut s = canvas.open(title);
     s.push_str(&canvas.image(&format!("data:image/png;base64,{}", map_image(map)?)));
@@ -206,7 +265,10 @@ pub(crate) fn topological_maps(
 ) -> Result<(), RenderError> {
     s.push_str("<h2>Topological maps</h2>\n<div class=\"pair\">\n");
     let mut items = vec![
-        (Swatch::Fill("rgb(150,200,120)".into()), "a room (one colour each)"),
+        (
+            Swatch::Fill("rgb(150,200,120)".into()),
+            "a room (one colour each)",
+        ),
         (Swatch::Dashed("rgb(40,40,40)".into()), "its rectangle"),
         (Swatch::Line(DOOR_COLOUR.into()), "door"),
         (Swatch::Disc(GRAPH_COLOUR.into()), "room node, by id"),
@@ -218,7 +280,11 @@ pub(crate) fn topological_maps(
         s,
         "<figure>{}<figcaption>2D alone: the rooms of the planar grid (a room the hybrid map \
          also has keeps its id and colour){key}</figcaption></figure>",
-        topology_figure(&run.map_2d, &renumbered(&run.topology_2d, shown_2d), "rooms, 2D alone")?
+        topology_figure(
+            &run.map_2d,
+            &renumbered(&run.topology_2d, shown_2d),
+            "rooms, 2D alone"
+        )?
     );
     let _ = write!(
         s,
@@ -266,7 +332,9 @@ fn planes_svg(planes: &PlaneMap, at: (usize, Point2), metres_across: f64, size: 
             })
             .collect();
         let paint = if p.plane.normal.z.abs() >= 0.7 {
-            format!(r#"fill="rgb({r},{g},{b})" fill-opacity="0.45" stroke="rgb({r},{g},{b})" stroke-width="0.5""#)
+            format!(
+                r#"fill="rgb({r},{g},{b})" fill-opacity="0.45" stroke="rgb({r},{g},{b})" stroke-width="0.5""#
+            )
         } else {
             format!(r#"fill="none" stroke="rgb({r},{g},{b})" stroke-width="2""#)
         };
@@ -279,7 +347,7 @@ fn planes_svg(planes: &PlaneMap, at: (usize, Point2), metres_across: f64, size: 
         sy + 3.5,
         at.0
     );
-    let bar_m = tick_step_m(metres_across) ;
+    let bar_m = tick_step_m(metres_across);
     let len = bar_m * scale;
     let _ = write!(
         s,
@@ -337,7 +405,12 @@ pub(crate) fn stop_planes(s: &mut String, run: &HybridRun) {
         let _ = writeln!(
             s,
             "<figure>{}<figcaption>{}</figcaption></figure>",
-            planes_svg(&stop.planes, (stop.index, stop.pose.translation()), across, 260.0),
+            planes_svg(
+                &stop.planes,
+                (stop.index, stop.pose.translation()),
+                across,
+                260.0
+            ),
             escape(&title)
         );
     }

@@ -467,7 +467,6 @@ fn keep_reachable(
     *stops = kept;
 }
 
-
 /// A place the tour visits.
 struct Stop {
     /// The room's id (0: none).

@@ -220,9 +220,23 @@ pub fn world_from_floor_plan(
             .rooms
             .iter()
             .enumerate()
-            .map(|(i, r)| plan_room(i as u32 + 1, &r.name, "room", r.outline.clone(), ceiling_z_m))
+            .map(|(i, r)| {
+                plan_room(
+                    i as u32 + 1,
+                    &r.name,
+                    "room",
+                    r.outline.clone(),
+                    ceiling_z_m,
+                )
+            })
             .collect(),
-        None => vec![plan_room(1, "floor", "floor_plan", whole.clone(), ceiling_z_m)],
+        None => vec![plan_room(
+            1,
+            "floor",
+            "floor_plan",
+            whole.clone(),
+            ceiling_z_m,
+        )],
     };
     let room_of = |p: &Point2| match layout {
         Some(_) => rooms.iter().find(|r| r.polygon.contains(p)).map(|r| r.id),
@@ -267,7 +281,10 @@ pub fn world_from_floor_plan(
                 Point3::new(bx, by, ceiling_z_m),
                 Point3::new(ax, ay, ceiling_z_m),
             ];
-            builder.add(quad_face(c, normal, SurfaceLabel::Wall, room_of(&front)), None);
+            builder.add(
+                quad_face(c, normal, SurfaceLabel::Wall, room_of(&front)),
+                None,
+            );
         }
         builder.obstacles.push(Obstacle {
             footprint: Polygon2::rectangle(x0, y0, x1, y1),

@@ -22,7 +22,9 @@ pub use description::{
     DoorDescription, FurnitureDescription, FurnitureKind, PersonDescription, RoomDescription,
     WallDescription, WaypointDescription, WorldDescription, WorldError,
 };
-pub use extrude::{FloorPlan, check_floor_plan, PlanDoor, PlanLayout, PlanRoom, world_from_floor_plan};
+pub use extrude::{
+    FloorPlan, PlanDoor, PlanLayout, PlanRoom, check_floor_plan, world_from_floor_plan,
+};
 pub use surface::{Surface, SurfaceLabel};
 
 /// The names of the worlds compiled into the binary.

@@ -56,8 +56,12 @@ impl Bounds {
 
     /// The gap between two bounds, pixels (0 where they touch or overlap).
     fn gap(self, o: Bounds) -> f64 {
-        let dx = o.c0.saturating_sub(self.c1).max(self.c0.saturating_sub(o.c1)) as f64;
-        let dy = o.r0.saturating_sub(self.r1).max(self.r0.saturating_sub(o.r1)) as f64;
+        let dx =
+            o.c0.saturating_sub(self.c1)
+                .max(self.c0.saturating_sub(o.c1)) as f64;
+        let dy =
+            o.r0.saturating_sub(self.r1)
+                .max(self.r0.saturating_sub(o.r1)) as f64;
         dx.hypot(dy)
     }
 
@@ -156,7 +160,11 @@ pub fn plan_furniture(
         if group.len() >= 3 && fits {
             out.push(piece_over(b, FurnitureKind::Table, 0.74, res));
         } else {
-            out.extend(group.iter().map(|&g| piece_over(g, FurnitureKind::Box, 0.74, res)));
+            out.extend(
+                group
+                    .iter()
+                    .map(|&g| piece_over(g, FurnitureKind::Box, 0.74, res)),
+            );
         }
     }
     out
@@ -213,8 +221,16 @@ fn blobs(width: usize, height: usize, solid: &dyn Fn(usize, usize) -> bool) -> V
                     c1: c + 1,
                     r1: r + 1,
                 });
-                for (dc, dr) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
-                {
+                for (dc, dr) in [
+                    (-1, -1),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
                     let (nc, nr) = (c as i64 + dc, r as i64 + dr);
                     if nc < 0 || nr < 0 || nc >= width as i64 || nr >= height as i64 {
                         continue;
@@ -348,8 +364,18 @@ mod tests {
     #[test]
     fn four_close_dots_are_a_chair_and_four_far_dots_a_table() {
         // A chair: 2 x 2 pixel legs 0.4 m apart; a table: legs at the corners of 1.6 x 0.8 m.
-        let chair = [(10, 10, 12, 12), (18, 10, 20, 12), (10, 18, 12, 20), (18, 18, 20, 20)];
-        let table = [(50, 50, 52, 52), (82, 50, 84, 52), (50, 66, 52, 68), (82, 66, 84, 68)];
+        let chair = [
+            (10, 10, 12, 12),
+            (18, 10, 20, 12),
+            (10, 18, 12, 20),
+            (18, 18, 20, 20),
+        ];
+        let table = [
+            (50, 50, 52, 52),
+            (82, 50, 84, 52),
+            (50, 66, 52, 68),
+            (82, 66, 84, 68),
+        ];
         let all: Vec<_> = chair.iter().chain(&table).copied().collect();
         let pieces = furnish(&all);
         assert_eq!(pieces.len(), 2, "{pieces:?}");

@@ -106,7 +106,12 @@ impl Grid {
     }
 
     /// The traversable cell nearest to `p` within `radius_m`.
-    pub(super) fn nearest_traversable(&self, p: &Point2, min_clearance: f64, search_m: f64) -> Option<usize> {
+    pub(super) fn nearest_traversable(
+        &self,
+        p: &Point2,
+        min_clearance: f64,
+        search_m: f64,
+    ) -> Option<usize> {
         let k = (search_m / self.res).ceil() as i64;
         let here = self.cell(p)?;
         let (hc, hr) = ((here % self.w) as i64, (here / self.w) as i64);
