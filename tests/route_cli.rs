@@ -162,6 +162,32 @@ fn routes_cross_the_rooms_on_both_grids_and_bad_queries_say_why() {
     );
 }
 
+/// `eval route` scores the planner against the truth: on a generated plan it finds the
+/// routes, near the optimum (its speed is `bench/route.sh`'s to measure).
+#[test]
+fn routes_are_scored_against_the_truth() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (map, _) = mapped_plan(tmp.path());
+    let run = tmp.path().join("run");
+    let o = hybridmap(&["eval", "route", s(&map), s(&run), "--pairs", "30", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let pairs = e["pairs"].as_u64().expect("pairs");
+    assert!(pairs >= 20, "{e}");
+    for grid in e["grids"].as_array().expect("grids") {
+        let g = &grid[1];
+        let found = g["found"].as_u64().expect("found");
+        assert!(found * 10 >= pairs * 9, "{}: {g}", grid[0]);
+        assert!(
+            g["length_ratio_median"]
+                .as_f64()
+                .is_some_and(|r| (0.99..1.1).contains(&r)),
+            "{g}"
+        );
+        assert!(g["time_ms_median"].as_f64().is_some() && g["astar_ms_median"].as_f64().is_some());
+    }
+}
+
 #[test]
 fn map_writes_the_topology_as_a_nav2_route_graph() {
     let tmp = tempfile::tempdir().expect("tempdir");

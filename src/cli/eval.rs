@@ -347,26 +347,51 @@ fn route(
             load_route_map(map_dir, Grid::Planar, radius)?,
         ),
     ];
-    let scores = score_routes(&world, &alignment, &obstacles, &mut grids, pairs, seed);
+    // Points the sweeps put on each true surface.
+    let stop_truth = hybridmap::run_dir::load_stop_truth(&run_dir.join("truth/sweeps.json"), &[])?;
+    let mut observed = vec![0usize; world.surfaces.len()];
+    for &id in &stop_truth.surfaces {
+        if let Some(n) = usize::try_from(id).ok().and_then(|i| observed.get_mut(i)) {
+            *n += 1;
+        }
+    }
+    let scores = score_routes(
+        &world, &alignment, &obstacles, &observed, &mut grids, pairs, seed,
+    );
     if json {
         println!("{}", serde_json::to_string_pretty(&scores)?);
         return Ok(());
     }
     println!(
-        "{} pairs in different true rooms, reachable in the truth, robot radius {} m",
+        "{} pairs in different true rooms, reachable in the truth, in space the map saw; robot radius {} m; colliding (obs): routes meeting a true obstacle (one the sweeps observed)",
         scores.pairs, scores.radius_m
     );
     println!(
-        "{:<7} {:>7} {:>8} {:>10} {:>13} {:>15} {:>15}",
-        "grid", "found", "blocked", "colliding", "length/opt", "ms med/max", "A* ms med/max"
+        "{:<7} {:>7} {:>8} {:>15} {:>15} {:>13} {:>15} {:>15}",
+        "grid",
+        "found",
+        "blocked",
+        "colliding (obs)",
+        "depth cm med/max",
+        "length/opt",
+        "ms med/max",
+        "A* ms med/max"
     );
     for (name, g) in &scores.grids {
         println!(
-            "{:<7} {:>7} {:>8} {:>10} {:>13} {:>15} {:>15}",
+            "{:<7} {:>7} {:>8} {:>15} {:>15} {:>13} {:>15} {:>15}",
             name,
             format!("{}/{}", g.found, g.pairs),
             g.false_blocks,
-            g.colliding,
+            format!("{} ({})", g.colliding, g.colliding_observed),
+            {
+                let mut d = g.collision_depths_m.clone();
+                d.sort_by(f64::total_cmp);
+                match (d.get(d.len() / 2), d.last()) {
+                    (Some(m), Some(x)) => format!("{:.1}/{:.1}", 100.0 * m, 100.0 * x),
+                    _ => "-".into(),
+                }
+            },
             format!("{:.3}/{:.3}", g.length_ratio_median, g.length_ratio_p95),
             format!("{:.2}/{:.2}", g.time_ms_median, g.time_ms_max),
             format!("{:.1}/{:.1}", g.astar_ms_median, g.astar_ms_max),

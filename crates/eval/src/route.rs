@@ -19,28 +19,41 @@ pub const ROBOT_BAND_M: (f64, f64) = (0.0, 1.2);
 /// Start and goal pairs are at least this far from every true obstacle, metres.
 pub const PAIR_CLEARANCE_M: f64 = 0.5;
 
+/// The true obstacles in the robot's height band on a map's grid.
+pub struct TrueObstacles {
+    /// 100 where a surface in the band lies over a cell, 0 elsewhere.
+    pub map: OccupancyMap,
+    /// Per cell: the id of a surface over it, `u32::MAX` for none.
+    pub surface: Vec<u32>,
+}
+
+/// A surface with at least this many points in the sweeps was observed.
+pub const OBSERVED_MIN_POINTS: usize = 20;
+
 /// The true obstacles in the robot's height band on the grid of `frame` (its size,
-/// resolution and origin, map frame), `map_from_world` placing the world in the map: 100
-/// where a surface in the band lies over a cell, 0 elsewhere.
+/// resolution and origin, map frame), `map_from_world` placing the world in the map.
 pub fn true_obstacles(
     world: &WorldTruth,
     map_from_world: &Pose2,
     frame: &OccupancyMap,
-) -> OccupancyMap {
+) -> TrueObstacles {
     let (w, h) = (frame.width, frame.height);
     let res = frame.resolution_m;
     let mut cells = vec![0i8; w * h];
+    let mut surface = vec![u32::MAX; w * h];
     let grid_from_map = frame.origin.inverse();
     let to_grid = |x: f64, y: f64| {
         let p = grid_from_map.transform_point(map_from_world.transform_point(Point2::new(x, y)));
         (p.x / res, p.y / res)
     };
-    let mut mark = |c: f64, r: f64| {
+    let mut mark = |c: f64, r: f64, id: u32| {
         if c >= 0.0 && r >= 0.0 && (c as usize) < w && (r as usize) < h {
             cells[r as usize * w + c as usize] = 100;
+            surface[r as usize * w + c as usize] = id;
         }
     };
     for s in &world.surfaces {
+        let id = s.id;
         if matches!(s.label, SurfaceLabel::Floor | SurfaceLabel::Ceiling) || s.polygon.len() < 3 {
             continue;
         }
@@ -73,7 +86,7 @@ pub fn true_obstacles(
             for r in (r0.floor().max(0.0) as usize)..=(r1.ceil().max(0.0) as usize).min(h) {
                 for c in (c0.floor().max(0.0) as usize)..=(c1.ceil().max(0.0) as usize).min(w) {
                     if poly.contains(&Point2::new(c as f64 + 0.5, r as f64 + 0.5)) {
-                        mark(c as f64, r as f64);
+                        mark(c as f64, r as f64, id);
                     }
                 }
             }
@@ -89,17 +102,20 @@ pub fn true_obstacles(
                 let f = j as f64 / n as f64;
                 let z = pa.z + (pb.z - pa.z) * f;
                 if (ROBOT_BAND_M.0..=ROBOT_BAND_M.1).contains(&z) {
-                    mark(a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f);
+                    mark(a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f, id);
                 }
             }
         }
     }
-    OccupancyMap {
-        width: w,
-        height: h,
-        resolution_m: res,
-        origin: frame.origin,
-        cells,
+    TrueObstacles {
+        map: OccupancyMap {
+            width: w,
+            height: h,
+            resolution_m: res,
+            origin: frame.origin,
+            cells,
+        },
+        surface,
     }
 }
 
@@ -113,7 +129,7 @@ pub fn collides_with_truth(
     radius_m: f64,
 ) -> bool {
     let obstacles = true_obstacles(world, &world_from_map.inverse(), frame);
-    collision(&Traversable::of(&obstacles, radius_m), path, radius_m).is_some()
+    collision(&Traversable::of(&obstacles.map, radius_m), path).is_some()
 }
 
 /// How the routes of one grid did.
@@ -127,8 +143,16 @@ pub struct GridRouteScores {
     pub false_blocks: usize,
     /// Found routes whose path, swept by the robot's disc, meets a true obstacle.
     pub colliding: usize,
+    /// Of those, the routes that meet an obstacle the sweeps observed (at least
+    /// [`OBSERVED_MIN_POINTS`] points on the surface met).
+    pub colliding_observed: usize,
     /// Where each colliding route first meets it, world frame.
     pub collisions: Vec<[f64; 2]>,
+    /// How deep each colliding route reaches into the obstacle, metres (the radius less
+    /// the true clearance, less half a cell for the truth's rasterization).
+    pub collision_depths_m: Vec<f64>,
+    /// Why each falsely blocked pair had no route.
+    pub blocked_because: Vec<String>,
     /// Path length over the optimal length on the truth: median and 95th percentile.
     pub length_ratio_median: f64,
     /// See `length_ratio_median`.
@@ -149,7 +173,8 @@ pub struct GridRouteScores {
 pub struct RouteScores {
     /// The robot's radius, metres.
     pub radius_m: f64,
-    /// Pairs drawn (each reachable in the truth, in two different true rooms).
+    /// Pairs drawn (each reachable in the truth, in two different true rooms, both ends at
+    /// least [`PAIR_CLEARANCE_M`] from true obstacles and from cells the map never saw).
     pub pairs: usize,
     /// Per grid, by name (`hybrid`, `2d`).
     pub grids: Vec<(String, GridRouteScores)>,
@@ -163,22 +188,65 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-/// The first point where a path, swept by a disc of `radius_m`, comes closer than
-/// `radius_m` less half a cell (the truth's rasterization) to a true obstacle.
-fn collision(truth: &Traversable, path: &[Point2], radius_m: f64) -> Option<Point2> {
-    let limit = (radius_m - truth.resolution_m / 2.0) as f32;
-    path.windows(2).find_map(|w| {
+/// Where a path, swept by the robot's disc (`truth`'s radius), reaches deepest into a true
+/// obstacle, and how deep (see [`deepest`]), if it does.
+fn collision(truth: &Traversable, path: &[Point2]) -> Option<(Point2, f64)> {
+    let (depth, at) = deepest(truth, path);
+    (depth > 0.0).then_some((at, depth))
+}
+
+/// How deep the robot's disc along `path` reaches into the true obstacles at most (the
+/// radius less the true clearance, less half a cell for the truth's rasterization; negative
+/// where it stays clear), and where.
+fn deepest(truth: &Traversable, path: &[Point2]) -> (f64, Point2) {
+    let mut worst = (
+        f64::NEG_INFINITY,
+        path.first().copied().unwrap_or_else(Point2::origin),
+    );
+    for w in path.windows(2) {
         let n = ((w[1] - w[0]).norm() / (truth.resolution_m / 2.0))
             .ceil()
             .max(1.0) as usize;
-        (0..=n)
-            .map(|k| w[0] + (w[1] - w[0]) * (k as f64 / n as f64))
-            .find(|&p| {
-                truth
-                    .cell_of(p)
-                    .is_none_or(|i| truth.clearance_m[i] < limit)
-            })
-    })
+        for k in 0..=n {
+            let p = w[0] + (w[1] - w[0]) * (k as f64 / n as f64);
+            let clearance = truth
+                .cell_of(p)
+                .map_or(0.0, |i| f64::from(truth.clearance_m[i]));
+            let depth = truth.radius_m - truth.resolution_m / 2.0 - clearance;
+            if depth > worst.0 {
+                worst = (depth, p);
+            }
+        }
+    }
+    worst
+}
+
+/// The surface of the true obstacle cell nearest to `p` within `reach_m`.
+fn surface_near(
+    truth: &Traversable,
+    obstacles: &TrueObstacles,
+    p: Point2,
+    reach_m: f64,
+) -> Option<u32> {
+    let here = truth.cell_of(p)?;
+    let (w, h) = (truth.width as i64, truth.height as i64);
+    let k = (reach_m / truth.resolution_m).ceil() as i64;
+    let (c, r) = (here as i64 % w, here as i64 / w);
+    let mut best: Option<(i64, u32)> = None;
+    for dr in -k..=k {
+        for dc in -k..=k {
+            let (cc, rr) = (c + dc, r + dr);
+            if cc < 0 || rr < 0 || cc >= w || rr >= h {
+                continue;
+            }
+            let id = obstacles.surface[(rr * w + cc) as usize];
+            let d2 = dc * dc + dr * dr;
+            if id != u32::MAX && best.is_none_or(|(b, _)| d2 < b) {
+                best = Some((d2, id));
+            }
+        }
+    }
+    best.map(|(_, id)| id)
 }
 
 /// Draws `pairs` start and goal pairs in the true free space (at least
@@ -188,13 +256,23 @@ fn collision(truth: &Traversable, path: &[Point2], radius_m: f64) -> Option<Poin
 pub fn score_routes(
     world: &WorldTruth,
     world_from_map: &Pose2,
-    truth_obstacles: &OccupancyMap,
+    truth_obstacles: &TrueObstacles,
+    observed_points: &[usize],
     grids: &mut [(String, RouteMap)],
     pairs: usize,
     seed: u64,
 ) -> RouteScores {
     let radius_m = grids.first().map_or(0.3, |(_, g)| g.grid.radius_m);
-    let truth = Traversable::of(truth_obstacles, radius_m);
+    let truth = Traversable::of(&truth_obstacles.map, radius_m);
+    // How far each cell is from the cells the map never saw (the first grid's).
+    let unseen_m: Vec<f64> = grids.first().map_or_else(Vec::new, |(_, g)| {
+        let seen: Vec<bool> = g.grid.unknown.iter().map(|u| !u).collect();
+        hybridmap_geometry::squared_distance_transform(&seen, g.grid.width, g.grid.height)
+            .into_iter()
+            .map(|d2| d2.sqrt() * g.grid.resolution_m)
+            .collect()
+    });
+    let seen_around = |i: usize| unseen_m.get(i).is_some_and(|&d| d >= PAIR_CLEARANCE_M);
     let n = truth.width * truth.height;
     let mut search = Search::new(n);
     let room_of = |p: Point2| {
@@ -211,7 +289,10 @@ pub fn score_routes(
             .map(|r| r.id)
     };
     let candidates: Vec<usize> = (0..n)
-        .filter(|&i| f64::from(truth.clearance_m[i]) >= PAIR_CLEARANCE_M + truth.resolution_m / 2.0)
+        .filter(|&i| {
+            f64::from(truth.clearance_m[i]) >= PAIR_CLEARANCE_M + truth.resolution_m / 2.0
+                && seen_around(i)
+        })
         .collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut drawn: Vec<(Point2, Point2, f64)> = Vec::new();
@@ -234,8 +315,10 @@ pub fn score_routes(
     }
     let mut out = Vec::new();
     for (name, routes) in grids.iter_mut() {
-        let (mut found, mut false_blocks, mut colliding) = (0, 0, 0);
+        let (mut found, mut false_blocks, mut colliding, mut colliding_observed) = (0, 0, 0, 0);
         let mut collisions = Vec::new();
+        let mut blocked_because = Vec::new();
+        let mut depths = Vec::new();
         let (mut ratios, mut times, mut astar) = (Vec::new(), Vec::new(), Vec::new());
         let mut peer = Search::new(routes.grid.width * routes.grid.height);
         for &(a, b, optimal) in &drawn {
@@ -245,14 +328,22 @@ pub fn score_routes(
             match result {
                 Ok(route) => {
                     found += 1;
-                    if let Some(p) = collision(&truth, &route.path, radius_m) {
+                    if let Some((p, depth)) = collision(&truth, &route.path) {
                         colliding += 1;
+                        depths.push(depth);
+                        let observed = surface_near(&truth, truth_obstacles, p, radius_m)
+                            .and_then(|id| observed_points.get(id as usize))
+                            .is_some_and(|&n| n >= OBSERVED_MIN_POINTS);
+                        colliding_observed += usize::from(observed);
                         let w = world_from_map.transform_point(p);
                         collisions.push([w.x, w.y]);
                     }
                     ratios.push(route.length_m / optimal.max(1e-6));
                 }
-                Err(_) => false_blocks += 1,
+                Err(e) => {
+                    false_blocks += 1;
+                    blocked_because.push(e.to_string());
+                }
             }
             // The peer: one A* over the whole grid, then the same shortening.
             if let (Some(sa), Some(sb)) = (routes.grid.cell_of(a), routes.grid.cell_of(b)) {
@@ -269,7 +360,10 @@ pub fn score_routes(
                 found,
                 false_blocks,
                 colliding,
+                colliding_observed,
                 collisions,
+                collision_depths_m: depths,
+                blocked_because,
                 length_ratio_median: quantile(&mut ratios, 0.5),
                 length_ratio_p95: quantile(&mut ratios, 0.95),
                 time_ms_median: quantile(&mut times.clone(), 0.5),
