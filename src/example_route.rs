@@ -28,7 +28,7 @@ pub fn example_route(
     })?;
     let to = far.pose.translation();
     let leg = |map: &OccupancyMap, labels: &[u32], topology: &TopologicalMap| {
-        let grid = Traversable::of(map, EXAMPLE_RADIUS_M);
+        let grid = Traversable::of(map, EXAMPLE_RADIUS_M, hybridmap_nav::DEFAULT_MARGIN_M);
         // A stop is where the robot stood; the planner keeps a cell more than the radius.
         let snap = |p: Point2| grid.nearest_ok(p, 0.5).map_or(p, |i| grid.center(i));
         let (a, b) = (snap(from), snap(to));

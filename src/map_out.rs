@@ -120,7 +120,11 @@ pub const ROUTE_GRAPH_RADIUS_M: f64 = 0.3;
 /// The hybrid map's rooms and doors as a nav2 route graph, its edge costs the travel
 /// distances on the hybrid grid for a robot of [`ROUTE_GRAPH_RADIUS_M`].
 fn route_graph(run: &HybridRun) -> Value {
-    let grid = Traversable::of(&run.map_hybrid, ROUTE_GRAPH_RADIUS_M);
+    let grid = Traversable::of(
+        &run.map_hybrid,
+        ROUTE_GRAPH_RADIUS_M,
+        hybridmap_nav::DEFAULT_MARGIN_M,
+    );
     let routes = RouteMap::new(grid, run.segmentation.labels.clone(), run.topology.clone());
     let mut centers = Vec::new();
     let mut edges = Vec::new();

@@ -30,10 +30,13 @@ impl Grid {
 }
 
 /// Reads a map directory's grid, rooms and doors, ready for routes of a robot of
-/// `radius_m`.
-pub fn load_route_map(dir: &Path, grid: Grid, radius_m: f64) -> Result<RouteMap> {
+/// `radius_m` that keep `margin_m` more from obstacles.
+pub fn load_route_map(dir: &Path, grid: Grid, radius_m: f64, margin_m: f64) -> Result<RouteMap> {
     if !(radius_m.is_finite() && radius_m > 0.0 && radius_m <= 5.0) {
         bail!("the robot's radius must be more than 0 and at most 5 m, not {radius_m} m");
+    }
+    if !(margin_m.is_finite() && (0.0..=1.0).contains(&margin_m)) {
+        bail!("the margin must be from 0 to 1 m, not {margin_m} m");
     }
     let [map_file, topology_file, labels_file] = grid.files().map(|f| dir.join(f));
     for f in [&map_file, &topology_file, &labels_file] {
@@ -63,7 +66,7 @@ pub fn load_route_map(dir: &Path, grid: Grid, radius_m: f64) -> Result<RouteMap>
         .flat_map(|r| labels[r * w..(r + 1) * w].iter().copied())
         .collect();
     Ok(RouteMap::new(
-        Traversable::of(&map, radius_m),
+        Traversable::of(&map, radius_m, margin_m),
         labels,
         topology,
     ))

@@ -99,6 +99,9 @@ enum What {
         /// The robot's radius, metres.
         #[arg(long, default_value_t = 0.3, value_name = "M")]
         radius: f64,
+        /// The clearance routes keep beyond the radius, metres.
+        #[arg(long, default_value_t = hybridmap_nav::DEFAULT_MARGIN_M, value_name = "M")]
+        margin: f64,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -114,8 +117,9 @@ pub fn run(args: &Args) -> Result<()> {
             pairs,
             seed,
             radius,
+            margin,
             json,
-        } => route(map_dir, run_dir, *pairs, *seed, *radius, *json),
+        } => route(map_dir, run_dir, *pairs, *seed, [*radius, *margin], *json),
         What::Trajectory {
             estimate,
             truth,
@@ -312,11 +316,11 @@ fn route(
     run_dir: &Path,
     pairs: usize,
     seed: u64,
-    radius: f64,
+    [radius, margin]: [f64; 2],
     json: bool,
 ) -> Result<()> {
     use hybridmap::route_map::{Grid, load_route_map};
-    use hybridmap_eval::route::{score_routes, true_obstacles};
+    use hybridmap_eval::route::{fine_frame, score_routes, true_obstacles};
     let limits = hybridmap_formats::motion_limits::MotionLimits::default();
     let planar = |path: &Path| -> Result<Vec<(f64, hybridmap_geometry::Pose2)>> {
         let mut poses: Vec<_> = read_tum(path, &limits)?
@@ -337,14 +341,15 @@ fn route(
         hybridmap::run_dir::read_json(&run_dir.join("truth/world.json"))?;
     let frame = hybridmap_formats::map_server::read_map(&map_dir.join("map_hybrid.yaml"))?;
     let obstacles = true_obstacles(&world, &alignment.inverse(), &frame);
+    let fine = true_obstacles(&world, &alignment.inverse(), &fine_frame(&frame));
     let mut grids = vec![
         (
             "hybrid".to_string(),
-            load_route_map(map_dir, Grid::Hybrid, radius)?,
+            load_route_map(map_dir, Grid::Hybrid, radius, margin)?,
         ),
         (
             "2d".to_string(),
-            load_route_map(map_dir, Grid::Planar, radius)?,
+            load_route_map(map_dir, Grid::Planar, radius, margin)?,
         ),
     ];
     // Points the sweeps put on each true surface.
@@ -356,7 +361,7 @@ fn route(
         }
     }
     let scores = score_routes(
-        &world, &alignment, &obstacles, &observed, &mut grids, pairs, seed,
+        &world, &alignment, &obstacles, &fine, &observed, &mut grids, pairs, seed,
     );
     if json {
         println!("{}", serde_json::to_string_pretty(&scores)?);

@@ -36,6 +36,10 @@ pub struct Args {
     /// The robot's radius, metres.
     #[arg(long, default_value_t = 0.3, value_name = "M")]
     pub radius: f64,
+    /// The clearance kept beyond the radius, metres, for the map's own error (its poses and
+    /// 3D footprints are off by a few centimetres).
+    #[arg(long, default_value_t = hybridmap_nav::DEFAULT_MARGIN_M, value_name = "M")]
+    pub margin: f64,
     /// The grid to plan on: the hybrid grid, or the planar SLAM grid alone.
     #[arg(long, value_enum, default_value = "hybrid")]
     pub map: Grid,
@@ -85,7 +89,7 @@ fn read_queries(path: &std::path::Path) -> Result<Vec<(Point2, Point2)>> {
 /// Runs `hybridmap route`.
 pub fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
-    let mut routes = load_route_map(&args.map_dir, args.map, args.radius)?;
+    let mut routes = load_route_map(&args.map_dir, args.map, args.radius, args.margin)?;
     let prepare_ms = started.elapsed().as_secs_f64() * 1000.0;
     if let Some(file) = &args.queries {
         let queries = read_queries(file)?;

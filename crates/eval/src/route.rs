@@ -128,8 +128,30 @@ pub fn collides_with_truth(
     path: &[Point2],
     radius_m: f64,
 ) -> bool {
-    let obstacles = true_obstacles(world, &world_from_map.inverse(), frame);
-    collision(&Traversable::of(&obstacles.map, radius_m), path).is_some()
+    let obstacles = true_obstacles(world, &world_from_map.inverse(), &fine_frame(frame));
+    collision(&Traversable::of(&obstacles.map, radius_m, 0.0), path).is_some()
+}
+
+/// The cell size collisions are checked at, metres: fine enough that the truth's own
+/// rasterization (half a cell) stays well below the map's cell.
+pub const COLLISION_RESOLUTION_M: f64 = 0.01;
+
+/// An empty grid over the same area as `frame`, at [`COLLISION_RESOLUTION_M`] (or the
+/// frame's own cells where they are finer).
+pub fn fine_frame(frame: &OccupancyMap) -> OccupancyMap {
+    let res = COLLISION_RESOLUTION_M.min(frame.resolution_m);
+    let scale = frame.resolution_m / res;
+    let (w, h) = (
+        (frame.width as f64 * scale).ceil() as usize,
+        (frame.height as f64 * scale).ceil() as usize,
+    );
+    OccupancyMap {
+        width: w,
+        height: h,
+        resolution_m: res,
+        origin: frame.origin,
+        cells: Vec::new(),
+    }
 }
 
 /// How the routes of one grid did.
@@ -252,18 +274,22 @@ fn surface_near(
 /// Draws `pairs` start and goal pairs in the true free space (at least
 /// [`PAIR_CLEARANCE_M`] from any true obstacle, in two different true rooms, the goal
 /// reachable from the start in the truth), plans each on every grid of `grids`, and scores
-/// the routes. `truth_obstacles` is [`true_obstacles`] on the grids' frame.
+/// the routes. `truth_obstacles` is [`true_obstacles`] on the grids' frame (for the pairs
+/// and the optimal paths), `fine` on [`fine_frame`] of it (for the collisions).
+#[allow(clippy::too_many_arguments)]
 pub fn score_routes(
     world: &WorldTruth,
     world_from_map: &Pose2,
     truth_obstacles: &TrueObstacles,
+    fine: &TrueObstacles,
     observed_points: &[usize],
     grids: &mut [(String, RouteMap)],
     pairs: usize,
     seed: u64,
 ) -> RouteScores {
     let radius_m = grids.first().map_or(0.3, |(_, g)| g.grid.radius_m);
-    let truth = Traversable::of(&truth_obstacles.map, radius_m);
+    let truth = Traversable::of(&truth_obstacles.map, radius_m, 0.0);
+    let fine_truth = Traversable::of(&fine.map, radius_m, 0.0);
     // How far each cell is from the cells the map never saw (the first grid's).
     let unseen_m: Vec<f64> = grids.first().map_or_else(Vec::new, |(_, g)| {
         let seen: Vec<bool> = g.grid.unknown.iter().map(|u| !u).collect();
@@ -328,10 +354,10 @@ pub fn score_routes(
             match result {
                 Ok(route) => {
                     found += 1;
-                    if let Some((p, depth)) = collision(&truth, &route.path) {
+                    if let Some((p, depth)) = collision(&fine_truth, &route.path) {
                         colliding += 1;
                         depths.push(depth);
-                        let observed = surface_near(&truth, truth_obstacles, p, radius_m)
+                        let observed = surface_near(&fine_truth, fine, p, radius_m)
                             .and_then(|id| observed_points.get(id as usize))
                             .is_some_and(|&n| n >= OBSERVED_MIN_POINTS);
                         colliding_observed += usize::from(observed);

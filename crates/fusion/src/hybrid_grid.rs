@@ -330,7 +330,9 @@ fn clip_to_box(
     (t0 < t1).then_some((t0, t1))
 }
 
-/// The cells of `frame` whose centers lie inside `polygon`.
+/// The cells of `frame` that `polygon` covers, if only in part: their centers lie inside it
+/// or within half a cell's diagonal of its boundary. A footprint is an obstacle, and a cell
+/// it reaches into is one a robot must not enter.
 fn cells_inside(frame: &GridFrame, polygon: &Polygon2) -> Vec<usize> {
     let Some((lo, hi)) = polygon.bounds() else {
         return Vec::new();
@@ -366,11 +368,14 @@ fn cells_inside(frame: &GridFrame, polygon: &Polygon2) -> Vec<usize> {
         .fold(f64::NEG_INFINITY, f64::max)
         .ceil()
         .max(0.0) as usize;
+    let reach = frame.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
     let mut out = Vec::new();
-    for r in r0..=r1.min(frame.height.saturating_sub(1)) {
-        for c in c0..=c1.min(frame.width.saturating_sub(1)) {
+    let (c0, r0) = (c0.saturating_sub(1), r0.saturating_sub(1));
+    for r in r0..=(r1 + 1).min(frame.height.saturating_sub(1)) {
+        for c in c0..=(c1 + 1).min(frame.width.saturating_sub(1)) {
             let i = r * frame.width + c;
-            if polygon.contains(&frame.cell_center(i)) {
+            let center = frame.cell_center(i);
+            if polygon.contains(&center) || polygon.boundary_distance(&center) <= reach {
                 out.push(i);
             }
         }

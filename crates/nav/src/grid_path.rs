@@ -286,7 +286,7 @@ mod tests {
             origin: Pose2::IDENTITY,
             cells,
         };
-        Traversable::of(&map, 0.2)
+        Traversable::of(&map, 0.2, 0.0)
     }
 
     #[test]

@@ -15,3 +15,8 @@ mod traversable;
 
 pub use route::{Route, RouteError, RouteMap, Usable};
 pub use traversable::Traversable;
+
+/// The clearance a route keeps beyond the robot's radius by default, metres: for the map's
+/// own error (its SLAM poses and the 3D footprints drawn from sampled points are off by a
+/// few centimetres).
+pub const DEFAULT_MARGIN_M: f64 = 0.05;

@@ -697,7 +697,7 @@ mod tests {
     fn route_map(widths: [f64; 2]) -> RouteMap {
         let (map, labels, topology) = three_rooms(widths);
         assert_eq!(topology.rooms.len(), 3);
-        RouteMap::new(Traversable::of(&map, 0.3), labels, topology)
+        RouteMap::new(Traversable::of(&map, 0.3, 0.0), labels, topology)
     }
 
     #[test]

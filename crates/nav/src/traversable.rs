@@ -16,11 +16,14 @@ pub struct Traversable {
     pub origin: Pose2,
     /// The robot's radius, metres.
     pub radius_m: f64,
+    /// The clearance kept beyond the radius, metres.
+    pub margin_m: f64,
     /// Per cell (row 0 at the bottom): the distance from its center to the nearest center
     /// of a cell that is not free (occupied or unknown), metres; 0 on such cells.
     pub clearance_m: Vec<f32>,
-    /// Per cell: whether the robot may stand there: free, and at least the radius plus one
-    /// cell (for where in its cell an obstacle lies) from every blocked cell's center.
+    /// Per cell: whether the robot may stand there: free, and at least the radius, the
+    /// margin and half a cell's diagonal (for where in its cell an obstacle lies) from every
+    /// blocked cell's center.
     pub ok: Vec<bool>,
     /// Per cell: free (occupancy below 20 %, as map_saver writes free cells).
     pub free: Vec<bool>,
@@ -29,9 +32,9 @@ pub struct Traversable {
 }
 
 impl Traversable {
-    /// The cells of `map` a robot of `radius_m` may stand on: an inflation by a distance
-    /// transform.
-    pub fn of(map: &OccupancyMap, radius_m: f64) -> Traversable {
+    /// The cells of `map` a robot of `radius_m` may stand on, keeping `margin_m` more: an
+    /// inflation by a distance transform.
+    pub fn of(map: &OccupancyMap, radius_m: f64, margin_m: f64) -> Traversable {
         let (w, h) = (map.width, map.height);
         let free: Vec<bool> = (0..w * h)
             .map(|i| map.cells.get(i).is_some_and(|&v| (0..20).contains(&v)))
@@ -44,9 +47,9 @@ impl Traversable {
             .into_iter()
             .map(|d2| (d2.sqrt() * res) as f32)
             .collect();
-        // The radius, and a cell for the grid itself: an obstacle may lie anywhere in its
-        // cell, up to a cell nearer than the centres say.
-        let need = radius_m + res;
+        // An obstacle may lie anywhere in its cell: up to half a diagonal nearer than the
+        // cell's center.
+        let need = radius_m + margin_m + res * std::f64::consts::FRAC_1_SQRT_2;
         let ok = clearance_m.iter().map(|&c| f64::from(c) >= need).collect();
         Traversable {
             width: w,
@@ -54,6 +57,7 @@ impl Traversable {
             resolution_m: res,
             origin: map.origin,
             radius_m,
+            margin_m,
             clearance_m,
             ok,
             free,
@@ -139,8 +143,8 @@ mod tests {
             origin: Pose2::IDENTITY,
             cells,
         };
-        let t = Traversable::of(&map, 0.2);
-        // Column 15 is 5 cells (0.25 m) from the wall: 0.25 >= 0.2 + 0.05.
+        let t = Traversable::of(&map, 0.15, 0.05);
+        // Column 15 is 5 cells (0.25 m) from the wall: 0.25 >= 0.15 + 0.05 + 0.035.
         assert!(t.ok[5 * w + 15]);
         // Column 16 is 0.2 m from it: too close.
         assert!(!t.ok[5 * w + 16]);
