@@ -271,6 +271,70 @@ fn surface_near(
     best.map(|(_, id)| id)
 }
 
+/// `pairs` start and goal pairs with the length of the optimal path between them on the
+/// truth: both at least [`PAIR_CLEARANCE_M`] from any true obstacle and from the cells the
+/// map (`seen`) never saw, in two different true rooms, the goal reachable in the truth.
+fn draw_pairs(
+    world: &WorldTruth,
+    world_from_map: &Pose2,
+    truth: &Traversable,
+    seen: &Traversable,
+    pairs: usize,
+    seed: u64,
+) -> Vec<(Point2, Point2, f64)> {
+    // How far each cell is from the cells the map never saw.
+    let known: Vec<bool> = seen.unknown.iter().map(|u| !u).collect();
+    let unseen_m: Vec<f64> =
+        hybridmap_geometry::squared_distance_transform(&known, seen.width, seen.height)
+            .into_iter()
+            .map(|d2| d2.sqrt() * seen.resolution_m)
+            .collect();
+    let seen_around = |i: usize| unseen_m.get(i).is_some_and(|&d| d >= PAIR_CLEARANCE_M);
+    let n = truth.width * truth.height;
+    let mut search = Search::new(n);
+    let rooms: Vec<(u32, hybridmap_geometry::Polygon2)> = world
+        .rooms
+        .iter()
+        .map(|r| {
+            let poly = r.polygon.iter().map(|q| Point2::new(q[0], q[1])).collect();
+            (r.id, hybridmap_geometry::Polygon2::new(poly))
+        })
+        .collect();
+    let room_of = |p: Point2| {
+        let w = world_from_map.transform_point(p);
+        rooms
+            .iter()
+            .find(|(_, poly)| poly.contains(&w))
+            .map(|(id, _)| *id)
+    };
+    let candidates: Vec<usize> = (0..n)
+        .filter(|&i| {
+            f64::from(truth.clearance_m[i]) >= PAIR_CLEARANCE_M + truth.resolution_m / 2.0
+                && seen_around(i)
+        })
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut drawn = Vec::new();
+    let mut attempts = 0;
+    while drawn.len() < pairs && attempts < 50 * pairs && !candidates.is_empty() {
+        attempts += 1;
+        let a = candidates[rng.random_range(0..candidates.len())];
+        let b = candidates[rng.random_range(0..candidates.len())];
+        let (pa, pb) = (truth.center(a), truth.center(b));
+        let (ra, rb) = (room_of(pa), room_of(pb));
+        if ra.is_none() || rb.is_none() || ra == rb {
+            continue;
+        }
+        search.run(truth, &|_| true, a, Some(b), &[]);
+        if !search.cost(b).is_finite() {
+            continue;
+        }
+        let optimal = length_m(&smooth(truth, &search.path_to(b)));
+        drawn.push((pa, pb, optimal));
+    }
+    drawn
+}
+
 /// Draws `pairs` start and goal pairs in the true free space (at least
 /// [`PAIR_CLEARANCE_M`] from any true obstacle, in two different true rooms, the goal
 /// reachable from the start in the truth), plans each on every grid of `grids`, and scores
@@ -290,55 +354,10 @@ pub fn score_routes(
     let radius_m = grids.first().map_or(0.3, |(_, g)| g.grid.radius_m);
     let truth = Traversable::of(&truth_obstacles.map, radius_m, 0.0);
     let fine_truth = Traversable::of(&fine.map, radius_m, 0.0);
-    // How far each cell is from the cells the map never saw (the first grid's).
-    let unseen_m: Vec<f64> = grids.first().map_or_else(Vec::new, |(_, g)| {
-        let seen: Vec<bool> = g.grid.unknown.iter().map(|u| !u).collect();
-        hybridmap_geometry::squared_distance_transform(&seen, g.grid.width, g.grid.height)
-            .into_iter()
-            .map(|d2| d2.sqrt() * g.grid.resolution_m)
-            .collect()
-    });
-    let seen_around = |i: usize| unseen_m.get(i).is_some_and(|&d| d >= PAIR_CLEARANCE_M);
-    let n = truth.width * truth.height;
-    let mut search = Search::new(n);
-    let room_of = |p: Point2| {
-        let w = world_from_map.transform_point(p);
-        world
-            .rooms
-            .iter()
-            .find(|r| {
-                hybridmap_geometry::Polygon2::new(
-                    r.polygon.iter().map(|q| Point2::new(q[0], q[1])).collect(),
-                )
-                .contains(&w)
-            })
-            .map(|r| r.id)
+    let drawn = match grids.first() {
+        Some((_, g)) => draw_pairs(world, world_from_map, &truth, &g.grid, pairs, seed),
+        None => Vec::new(),
     };
-    let candidates: Vec<usize> = (0..n)
-        .filter(|&i| {
-            f64::from(truth.clearance_m[i]) >= PAIR_CLEARANCE_M + truth.resolution_m / 2.0
-                && seen_around(i)
-        })
-        .collect();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut drawn: Vec<(Point2, Point2, f64)> = Vec::new();
-    let mut attempts = 0;
-    while drawn.len() < pairs && attempts < 50 * pairs && !candidates.is_empty() {
-        attempts += 1;
-        let a = candidates[rng.random_range(0..candidates.len())];
-        let b = candidates[rng.random_range(0..candidates.len())];
-        let (pa, pb) = (truth.center(a), truth.center(b));
-        let (ra, rb) = (room_of(pa), room_of(pb));
-        if ra.is_none() || rb.is_none() || ra == rb {
-            continue;
-        }
-        search.run(&truth, &|_| true, a, Some(b), &[]);
-        if !search.cost(b).is_finite() {
-            continue;
-        }
-        let optimal = length_m(&smooth(&truth, &search.path_to(b)));
-        drawn.push((pa, pb, optimal));
-    }
     let mut out = Vec::new();
     for (name, routes) in grids.iter_mut() {
         let (mut found, mut false_blocks, mut colliding, mut colliding_observed) = (0, 0, 0, 0);
