@@ -179,6 +179,8 @@ pub struct GridRouteScores {
     pub length_ratio_median: f64,
     /// See `length_ratio_median`.
     pub length_ratio_p95: f64,
+    /// The five longest detours: `[x0, y0, x1, y1]` (map frame) and the length ratio.
+    pub longest_detours: Vec<([f64; 4], f64)>,
     /// Planning time per query, milliseconds: median and maximum.
     pub time_ms_median: f64,
     /// See `time_ms_median`.
@@ -364,6 +366,7 @@ pub fn score_routes(
         let mut collisions = Vec::new();
         let mut blocked_because = Vec::new();
         let mut depths = Vec::new();
+        let mut detours: Vec<([f64; 4], f64)> = Vec::new();
         let (mut ratios, mut times, mut astar) = (Vec::new(), Vec::new(), Vec::new());
         let mut peer = Search::new(routes.grid.width * routes.grid.height);
         for &(a, b, optimal) in &drawn {
@@ -384,6 +387,7 @@ pub fn score_routes(
                         collisions.push([w.x, w.y]);
                     }
                     ratios.push(route.length_m / optimal.max(1e-6));
+                    detours.push(([a.x, a.y, b.x, b.y], route.length_m / optimal.max(1e-6)));
                 }
                 Err(e) => {
                     false_blocks += 1;
@@ -411,6 +415,11 @@ pub fn score_routes(
                 blocked_because,
                 length_ratio_median: quantile(&mut ratios, 0.5),
                 length_ratio_p95: quantile(&mut ratios, 0.95),
+                longest_detours: {
+                    detours.sort_by(|x, y| y.1.total_cmp(&x.1));
+                    detours.truncate(5);
+                    detours
+                },
                 time_ms_median: quantile(&mut times.clone(), 0.5),
                 time_ms_max: quantile(&mut times, 1.0),
                 astar_ms_median: quantile(&mut astar.clone(), 0.5),

@@ -5,11 +5,14 @@
 //!   Euclidean distance to the nearest cell that is not free (unknown cells are not free).
 //! - [`grid_path`]: 16-connected Dijkstra and A* searches over traversable cells, and the
 //!   shortening of their paths by lines of sight (near any-angle paths).
-//! - [`RouteMap`]: the rooms and doors of a map with the travel cost between each room's
-//!   doors computed once; a query searches the start's and the goal's rooms, then the door
-//!   graph, then joins the legs and shortens the whole path.
+//! - [`portals`]: the rooms' traversable cells cut into connected components, and the
+//!   portals where two components touch (the doors, and any other passage the grid has).
+//! - [`RouteMap`]: a cost field from every portal over its components, computed once; a
+//!   query reads the start's and the goal's costs off the fields, searches the portal
+//!   graph, joins the legs and shortens the whole path.
 
 pub mod grid_path;
+pub mod portals;
 mod route;
 mod traversable;
 

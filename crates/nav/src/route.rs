@@ -1,9 +1,12 @@
-//! Room-to-room routes: the door graph of a topological map with the travel cost between
-//! each room's doors, computed once on the grid; a query searches the start's room and the
-//! goal's room, then the graph, joins the legs and shortens the whole path.
+//! Room-to-room routes: the rooms of a topological map as the inflated grid connects them
+//! (components and portals, see [`crate::portals`]) with a cost field from every portal
+//! over each of its two components, computed once; a query reads the start's and the
+//! goal's costs off the fields, searches the portal graph, walks the legs down the fields
+//! and shortens the whole path.
 
 use crate::Traversable;
 use crate::grid_path::{self, Search, length_m, smooth};
+use crate::portals::{Components, Portal, components, portals};
 use hybridmap_geometry::Point2;
 use hybridmap_topology::graph::TopologicalMap;
 use std::collections::HashMap;
@@ -117,24 +120,26 @@ pub struct RouteMap {
     pub topology: TopologicalMap,
     /// Per door: whether the robot can use it.
     pub usable: Vec<Usable>,
-    /// Per door: the traversable cell at its middle, when usable.
-    door_cell: Vec<Option<usize>>,
-    /// Per room id: its usable doors.
-    room_doors: HashMap<u32, Vec<usize>>,
-    /// Per cell: 1 + the index of the door whose middle it is near (see [`DOOR_HALO_M`]),
-    /// 0 for none.
-    door_near: Vec<u32>,
-    /// `(room, door)`: the cost of the cheapest path inside the room from the door to each
-    /// cell of the room's region.
-    fields: HashMap<(u32, usize), Field>,
-    /// `(room, door a, door b)` with `a < b`: the cost of the cheapest path inside the
-    /// room between the two doors, metres.
+    /// The traversable cells in components, each within one room.
+    comps: Components,
+    /// Where components touch.
+    portals: Vec<Portal>,
+    /// Per component: its portals, with the side (0 or 1) the component is on.
+    comp_portals: Vec<Vec<(usize, usize)>>,
+    /// Per door: the portal it is, if the grid lets the robot through it.
+    door_portal: Vec<Option<usize>>,
+    /// `(portal, side)`: the cost from the portal's cell on that side over that side's
+    /// component.
+    fields: HashMap<(usize, usize), Field>,
+    /// `(component, portal a, portal b)` with `a < b`: the cost inside the component between
+    /// the two portals' cells on its side, metres.
     legs: HashMap<(u32, usize, usize), f64>,
     search: Search,
 }
 
-/// A route found, before it is shortened: its cost, cells, rooms and doors.
-type Candidate = (f64, Vec<usize>, Vec<u32>, Vec<usize>);
+/// A route found, before it is shortened: its cost, cells, and the portals crossed with
+/// the side each was crossed to.
+type Candidate = (f64, Vec<usize>, Vec<(usize, usize)>);
 
 /// Costs over a window of the grid (cells outside it cost infinity).
 struct Field {
@@ -155,95 +160,56 @@ impl Field {
     }
 }
 
-/// How far around a door's middle a room's region reaches into the next room, metres
-/// beyond the robot's radius: a door's cells belong to one room or the other.
-const DOOR_HALO_M: f64 = 0.3;
-
-/// Per cell: 1 + the index of the nearest door (with a cell) whose middle is within the
-/// robot's radius plus [`DOOR_HALO_M`], 0 for none.
-fn doors_near(
-    grid: &Traversable,
-    topology: &TopologicalMap,
-    door_cell: &[Option<usize>],
-) -> Vec<u32> {
-    let (w, h) = (grid.width, grid.height);
-    let mut out = vec![0u32; w * h];
-    let mut best = vec![f64::INFINITY; w * h];
-    let halo = grid.radius_m + DOOR_HALO_M;
-    let k = (halo / grid.resolution_m).ceil() as i64;
-    for (d, door) in topology.doors.iter().enumerate() {
-        if door_cell[d].is_none() {
-            continue;
-        }
-        let mid = door.segment.midpoint();
-        let Some(center) = grid.cell_of(mid) else {
-            continue;
-        };
-        let (cc, cr) = ((center % w) as i64, (center / w) as i64);
-        for dr in -k..=k {
-            for dc in -k..=k {
-                let (c, r) = (cc + dc, cr + dr);
-                if c < 0 || r < 0 || c >= w as i64 || r >= h as i64 {
-                    continue;
-                }
-                let i = r as usize * w + c as usize;
-                let dist = (grid.center(i) - mid).norm();
-                if dist <= halo && dist < best[i] {
-                    best[i] = dist;
-                    out[i] = d as u32 + 1;
-                }
-            }
-        }
-    }
-    out
-}
-
 impl RouteMap {
     /// Prepares routes on `grid` (inflated for the robot), whose cells `labels` assigns to
-    /// the rooms of `topology`: finds each door's cell and the paths between each room's
-    /// doors.
+    /// the rooms of `topology`: cuts the rooms into components, finds their portals and the
+    /// cost field from every portal over each of its components.
     pub fn new(grid: Traversable, labels: Vec<u32>, topology: TopologicalMap) -> RouteMap {
         let n = grid.width * grid.height;
+        let comps = components(&grid, &labels);
+        let portals = portals(&grid, &comps);
+        let mut comp_portals = vec![Vec::new(); comps.room.len()];
+        for (k, p) in portals.iter().enumerate() {
+            comp_portals[p.comps[0] as usize].push((k, 0));
+            comp_portals[p.comps[1] as usize].push((k, 1));
+        }
         let mut usable = Vec::new();
-        let mut door_cell = Vec::new();
+        let mut door_portal = Vec::new();
         for d in &topology.doors {
             let mid = d.segment.midpoint();
-            if d.width_m < 2.0 * grid.radius_m {
-                usable.push(Usable::TooNarrow);
-                door_cell.push(None);
-                continue;
-            }
-            match grid.nearest_ok(mid, d.width_m / 2.0) {
-                Some(c) => {
-                    usable.push(Usable::Yes);
-                    door_cell.push(Some(c));
-                }
-                None => {
-                    usable.push(Usable::Blocked);
-                    door_cell.push(None);
-                }
-            }
+            let reach = d.width_m.max(1.0);
+            let portal = portals
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| {
+                    let rooms = [
+                        comps.room[p.comps[0] as usize],
+                        comps.room[p.comps[1] as usize],
+                    ];
+                    rooms.contains(&d.rooms[0]) && rooms.contains(&d.rooms[1])
+                })
+                .map(|(k, p)| (k, (grid.center(p.cells[0]) - mid).norm()))
+                .filter(|&(_, dist)| dist <= reach)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(k, _)| k);
+            usable.push(if d.width_m < 2.0 * grid.radius_m {
+                Usable::TooNarrow
+            } else if portal.is_none() {
+                Usable::Blocked
+            } else {
+                Usable::Yes
+            });
+            door_portal.push(portal);
         }
-        let mut room_doors: HashMap<u32, Vec<usize>> = HashMap::new();
-        for r in &topology.rooms {
-            room_doors.insert(r.id, Vec::new());
-        }
-        for (k, d) in topology.doors.iter().enumerate() {
-            if door_cell[k].is_some() {
-                for room in d.rooms {
-                    room_doors.entry(room).or_default().push(k);
-                }
-            }
-        }
-        let door_near = doors_near(&grid, &topology, &door_cell);
         let mut map = RouteMap {
             grid,
             labels,
             topology,
             usable,
-            door_cell,
-            room_doors,
-            door_near,
+            comps,
+            portals,
+            comp_portals,
+            door_portal,
             fields: HashMap::new(),
             legs: HashMap::new(),
             search: Search::new(n),
@@ -252,53 +218,23 @@ impl RouteMap {
         map
     }
 
-    /// Whether cell `i` belongs to the region searched inside `room`: the room's cells and
-    /// those near the middles of its doors.
-    fn in_region(&self, room: u32, i: usize) -> bool {
-        self.labels.get(i) == Some(&room)
-            || match self.door_near.get(i) {
-                Some(&d) if d > 0 => self.topology.doors[d as usize - 1].rooms.contains(&room),
-                _ => false,
-            }
-    }
-
-    /// The bounds `(c0, r0, c1, r1)` (half-open) of every room's region, by room id.
-    fn region_bounds(&self) -> HashMap<u32, (usize, usize, usize, usize)> {
-        let w = self.grid.width;
-        let mut out: HashMap<u32, (usize, usize, usize, usize)> = HashMap::new();
-        let mut grow = |room: u32, c: usize, r: usize| {
-            let b = out.entry(room).or_insert((c, r, c + 1, r + 1));
-            *b = (b.0.min(c), b.1.min(r), b.2.max(c + 1), b.3.max(r + 1));
-        };
-        for i in 0..self.labels.len() {
-            let (c, r) = (i % w, i / w);
-            if self.labels[i] != 0 {
-                grow(self.labels[i], c, r);
-            }
-            if self.door_near[i] > 0 {
-                for room in self.topology.doors[self.door_near[i] as usize - 1].rooms {
-                    grow(room, c, r);
-                }
-            }
-        }
-        out
-    }
-
-    /// The cost field from every usable door over each of its rooms, and from them the
-    /// costs between the doors of each room.
+    /// The cost field from every portal over each of its two components, and from them the
+    /// costs between the portals of each component.
     fn find_fields(&mut self) {
-        let bounds = self.region_bounds();
         let w = self.grid.width;
         let mut search = std::mem::replace(&mut self.search, Search::new(0));
-        for room in self.topology.rooms.iter().map(|r| r.id).collect::<Vec<_>>() {
-            let Some(&(c0, r0, c1, r1)) = bounds.get(&room) else {
-                continue;
-            };
-            for &d in self.room_doors.get(&room).map_or(&[][..], |v| &v[..]) {
-                let Some(cell) = self.door_cell[d] else {
-                    continue;
-                };
-                search.run(&self.grid, &|i| self.in_region(room, i), cell, None, &[]);
+        for (k, p) in self.portals.iter().enumerate() {
+            for side in 0..2 {
+                let comp = p.comps[side];
+                let (c0, r0, c1, r1) = self.comps.bounds[comp as usize];
+                let comp_of = &self.comps.comp;
+                search.run(
+                    &self.grid,
+                    &|i| comp_of[i] == comp,
+                    p.cells[side],
+                    None,
+                    &[],
+                );
                 let (fw, fh) = (c1 - c0, r1 - r0);
                 let mut cost = vec![f32::INFINITY; fw * fh];
                 for r in 0..fh {
@@ -307,7 +243,7 @@ impl RouteMap {
                     }
                 }
                 self.fields.insert(
-                    (room, d),
+                    (k, side),
                     Field {
                         c0,
                         r0,
@@ -319,38 +255,39 @@ impl RouteMap {
             }
         }
         self.search = search;
-        for (room, doors) in &self.room_doors {
-            for (k, &a) in doors.iter().enumerate() {
-                for &b in &doors[k + 1..] {
-                    let (Some(field), Some(cb)) = (self.fields.get(&(*room, a)), self.door_cell[b])
-                    else {
-                        continue;
-                    };
-                    let cost = f64::from(field.at(w, cb));
+        for (comp, list) in self.comp_portals.iter().enumerate() {
+            for (x, &(a, sa)) in list.iter().enumerate() {
+                for &(b, sb) in &list[x + 1..] {
+                    let cost = self
+                        .fields
+                        .get(&(b, sb))
+                        .map_or(f32::INFINITY, |f| f.at(w, self.portals[a].cells[sa]));
                     if cost.is_finite() {
-                        self.legs.insert((*room, a.min(b), a.max(b)), cost);
+                        self.legs
+                            .insert((comp as u32, a.min(b), a.max(b)), f64::from(cost));
                     }
                 }
             }
         }
     }
 
-    /// The cost from door `d` to cell `i` inside `room` (infinite where it has none).
-    fn field_cost(&self, room: u32, d: usize, i: usize) -> f64 {
+    /// The cost from portal `k`'s cell on `side` to cell `i` of that side's component.
+    fn field_cost(&self, k: usize, side: usize, i: usize) -> f64 {
         self.fields
-            .get(&(room, d))
+            .get(&(k, side))
             .map_or(f64::INFINITY, |f| f64::from(f.at(self.grid.width, i)))
     }
 
-    /// The cells from `from` to door `d` inside `room`, down the door's field.
-    fn cells_to_door(&self, room: u32, d: usize, from: usize) -> Vec<usize> {
-        let Some(field) = self.fields.get(&(room, d)) else {
+    /// The cells from `from` down portal `k`'s field on `side` to the portal's cell.
+    fn cells_to_portal(&self, k: usize, side: usize, from: usize) -> Vec<usize> {
+        let Some(field) = self.fields.get(&(k, side)) else {
             return Vec::new();
         };
         let w = self.grid.width;
+        let comp = self.portals[k].comps[side];
         grid_path::descend(
             &self.grid,
-            &|i| self.in_region(room, i),
+            &|i| self.comps.comp[i] == comp,
             &|i| field.at(w, i),
             from,
         )
@@ -407,18 +344,20 @@ impl RouteMap {
         Ok(i)
     }
 
-    /// The travel cost from room `id`'s goal ([`RouteMap::room_goal`]) to each of its usable
-    /// doors it can reach, metres: the lengths of the edges of a route graph.
+    /// The travel cost from room `id`'s goal ([`RouteMap::room_goal`]) to each of its doors
+    /// the robot can reach it from, metres: the lengths of the edges of a route graph.
     pub fn room_door_costs(&self, id: u32) -> Vec<(usize, f64)> {
         let Some(start) = self.room_goal(id).ok().and_then(|g| self.grid.cell_of(g)) else {
             return Vec::new();
         };
-        self.room_doors
-            .get(&id)
-            .map_or(&[][..], |v| &v[..])
-            .iter()
-            .map(|&d| (d, self.field_cost(id, d, start)))
-            .filter(|(_, c)| c.is_finite())
+        let comp = self.comps.comp[start];
+        (0..self.topology.doors.len())
+            .filter_map(|d| {
+                let k = self.door_portal[d]?;
+                let side = self.portals[k].comps.iter().position(|&c| c == comp)?;
+                let cost = self.field_cost(k, side, start);
+                cost.is_finite().then_some((d, cost))
+            })
             .collect()
     }
 
@@ -446,8 +385,8 @@ impl RouteMap {
             })
     }
 
-    /// The route from `from` to `to`: the cheapest of going straight within the room both
-    /// are in (when they are) and of going through the door graph.
+    /// The route from `from` to `to`: the cheapest of going straight within the component
+    /// both are in (when they are) and of going through portals.
     pub fn route(&mut self, from: Point2, to: Point2) -> Result<Route, RouteError> {
         let start = self.checked_cell("start", from)?;
         let goal = self.checked_cell("goal", to)?;
@@ -458,39 +397,50 @@ impl RouteMap {
         };
         let room_a = self.room_of(start).ok_or(no_room("start", from))?;
         let room_b = self.room_of(goal).ok_or(no_room("goal", to))?;
-        let mut search = std::mem::replace(&mut self.search, Search::new(0));
+        let (comp_a, comp_b) = (self.comps.comp[start], self.comps.comp[goal]);
         let mut best: Option<Candidate> = None;
-        if room_a == room_b {
+        if comp_a == comp_b {
+            let mut search = std::mem::replace(&mut self.search, Search::new(0));
+            let comp_of = &self.comps.comp;
             search.run(
                 &self.grid,
-                &|i| self.in_region(room_a, i),
+                &|i| comp_of[i] == comp_a,
                 start,
                 Some(goal),
                 &[],
             );
             if search.cost(goal).is_finite() {
-                best = Some((
-                    search.cost(goal),
-                    search.path_to(goal),
-                    vec![room_a],
-                    Vec::new(),
-                ));
+                best = Some((search.cost(goal), search.path_to(goal), Vec::new()));
             }
+            self.search = search;
         }
-        let through = self.through_doors((start, room_a), (goal, room_b));
-        self.search = search;
-        if let Some(t) = through {
+        if let Some(t) = self.through_portals((start, comp_a), (goal, comp_b)) {
             if best.as_ref().is_none_or(|b| t.0 < b.0) {
                 best = Some(t);
             }
         }
-        let Some((_, cells, rooms, doors)) = best else {
+        let Some((_, cells, crossed)) = best else {
             return Err(RouteError::NoRoute {
                 from: room_a,
                 to: room_b,
                 why: self.why_cut_off(room_a, room_b),
             });
         };
+        let mut rooms = vec![room_a];
+        let mut doors = Vec::new();
+        for &(k, side) in &crossed {
+            let r = self.comps.room[self.portals[k].comps[side] as usize];
+            if r != 0 && rooms.last() != Some(&r) {
+                rooms.push(r);
+            }
+            if let Some(d) = self.door_portal.iter().position(|&x| x == Some(k)) {
+                doors.push(d);
+            }
+        }
+        if rooms.last() != Some(&room_b) {
+            rooms.push(room_b);
+        }
+        rooms.dedup();
         let mut path = smooth(&self.grid, &cells);
         if let Some(first) = path.first_mut() {
             *first = from;
@@ -507,98 +457,92 @@ impl RouteMap {
         })
     }
 
-    /// The cheapest route through at least one door: the costs from the start to its
-    /// room's doors and from the goal's room's doors to the goal read off the doors' fields,
-    /// the door graph between them searched, the legs walked down the fields.
-    fn through_doors(
+    /// The cheapest route through at least one portal: the costs from the start to its
+    /// component's portals and from the goal's component's portals to the goal read off
+    /// the fields, the portal graph between them searched, the legs walked down the fields.
+    fn through_portals(
         &self,
-        (start, room_a): (usize, u32),
-        (goal, room_b): (usize, u32),
+        (start, comp_a): (usize, u32),
+        (goal, comp_b): (usize, u32),
     ) -> Option<Candidate> {
-        let doors_of = |room: u32| self.room_doors.get(&room).cloned().unwrap_or_default();
-        let first: Vec<(usize, f64)> = doors_of(room_a)
-            .into_iter()
-            .map(|d| (d, self.field_cost(room_a, d, start)))
-            .filter(|(_, c)| c.is_finite())
-            .collect();
-        let last: HashMap<usize, f64> = doors_of(room_b)
-            .into_iter()
-            .map(|d| (d, self.field_cost(room_b, d, goal)))
-            .filter(|(_, c)| c.is_finite())
-            .collect();
-        // Dijkstra over doors. Crossing a door costs nothing; going from door x to door y
-        // inside a room costs that leg.
-        let mut dist: HashMap<usize, f64> = HashMap::new();
-        let mut prev: HashMap<usize, (Option<usize>, u32)> = HashMap::new();
-        let mut open: Vec<(f64, usize)> = Vec::new();
-        for &(d, cost) in &first {
-            if dist.get(&d).is_none_or(|&c| cost < c) {
-                dist.insert(d, cost);
-                prev.insert(d, (None, room_a));
-                open.push((cost, d));
+        // A state is a portal entered from one side: `(portal, side now on)`.
+        let step = |k: usize| {
+            (self.grid.center(self.portals[k].cells[0])
+                - self.grid.center(self.portals[k].cells[1]))
+            .norm()
+        };
+        let mut dist: HashMap<(usize, usize), f64> = HashMap::new();
+        let mut prev: HashMap<(usize, usize), Option<(usize, usize)>> = HashMap::new();
+        let mut open: Vec<(f64, (usize, usize))> = Vec::new();
+        for &(k, side) in &self.comp_portals[comp_a as usize] {
+            let cost = self.field_cost(k, side, start);
+            if cost.is_finite() {
+                // Crossed to the other side.
+                let state = (k, 1 - side);
+                let c = cost + step(k);
+                if dist.get(&state).is_none_or(|&x| c < x) {
+                    dist.insert(state, c);
+                    prev.insert(state, None);
+                    open.push((c, state));
+                }
             }
         }
-        let mut done: Vec<usize> = Vec::new();
-        let mut best_end: Option<(f64, usize)> = None;
-        while let Some(k) = (0..open.len()).min_by(|&a, &b| open[a].0.total_cmp(&open[b].0)) {
-            let (c, d) = open.swap_remove(k);
-            if done.contains(&d) || dist.get(&d).is_some_and(|&x| c > x) {
+        let mut done: Vec<(usize, usize)> = Vec::new();
+        let mut best_end: Option<(f64, (usize, usize))> = None;
+        while let Some(i) = (0..open.len()).min_by(|&a, &b| open[a].0.total_cmp(&open[b].0)) {
+            let (c, state) = open.swap_remove(i);
+            if done.contains(&state) || dist.get(&state).is_some_and(|&x| c > x) {
                 continue;
             }
-            done.push(d);
+            done.push(state);
             if best_end.is_some_and(|(b, _)| c >= b) {
                 break;
             }
-            if let Some(tail) = last.get(&d) {
-                if best_end.is_none_or(|(b, _)| c + tail < b) {
-                    best_end = Some((c + tail, d));
+            let (k, side) = state;
+            let comp = self.portals[k].comps[side];
+            if comp == comp_b {
+                let tail = self.field_cost(k, side, goal);
+                if tail.is_finite() && best_end.is_none_or(|(b, _)| c + tail < b) {
+                    best_end = Some((c + tail, state));
                 }
             }
-            for room in self.topology.doors[d].rooms {
-                for &e in self.room_doors.get(&room).map_or(&[][..], |v| &v[..]) {
-                    let Some(leg) = self.legs.get(&(room, d.min(e), d.max(e))) else {
-                        continue;
-                    };
-                    let nc = c + leg;
-                    if e != d && dist.get(&e).is_none_or(|&x| nc < x) {
-                        dist.insert(e, nc);
-                        prev.insert(e, (Some(d), room));
-                        open.push((nc, e));
-                    }
+            for &(q, qside) in &self.comp_portals[comp as usize] {
+                if q == k {
+                    continue;
+                }
+                let Some(leg) = self.legs.get(&(comp, k.min(q), k.max(q))) else {
+                    continue;
+                };
+                let next = (q, 1 - qside);
+                let nc = c + leg + step(q);
+                if dist.get(&next).is_none_or(|&x| nc < x) {
+                    dist.insert(next, nc);
+                    prev.insert(next, Some(state));
+                    open.push((nc, next));
                 }
             }
         }
         let (total, end) = best_end?;
-        // Walk back: doors from the last to the first, with the room before each.
-        let mut doors = vec![end];
-        let mut rooms = Vec::new();
-        let mut at = end;
-        while let Some(&(p, room)) = prev.get(&at) {
-            rooms.push(room);
-            match p {
-                Some(p) => {
-                    doors.push(p);
-                    at = p;
-                }
-                None => break,
-            }
+        let mut states = vec![end];
+        while let Some(Some(p)) = prev.get(states.last()?) {
+            states.push(*p);
         }
-        doors.reverse();
-        rooms.reverse();
-        rooms.push(room_b);
-        let mut cells = self.cells_to_door(room_a, doors[0], start);
-        for (k, pair) in doors.windows(2).enumerate() {
-            let from = self.door_cell[pair[0]]?;
-            cells.extend(
-                self.cells_to_door(rooms[k + 1], pair[1], from)
-                    .into_iter()
-                    .skip(1),
-            );
+        states.reverse();
+        // Cells: the start down to the first portal, across, then each leg, then the goal.
+        let (k0, s0) = states[0];
+        let mut cells = self.cells_to_portal(k0, 1 - s0, start);
+        cells.push(self.portals[k0].cells[s0]);
+        for pair in states.windows(2) {
+            let ((k, side), (q, qside)) = (pair[0], pair[1]);
+            let from = self.portals[k].cells[side];
+            cells.extend(self.cells_to_portal(q, 1 - qside, from).into_iter().skip(1));
+            cells.push(self.portals[q].cells[qside]);
         }
-        let mut tail = self.cells_to_door(room_b, end, goal);
+        let (ke, se) = end;
+        let mut tail = self.cells_to_portal(ke, se, goal);
         tail.reverse();
         cells.extend(tail.into_iter().skip(1));
-        Some((total, cells, rooms, doors))
+        Some((total, cells, states))
     }
 
     /// Why `to` cannot be reached from `from`: the rooms reachable through usable doors,
@@ -726,6 +670,22 @@ mod tests {
         let inside = map.route(a, Point2::new(3.0, 2.4)).expect("inside");
         assert_eq!(inside.path.len(), 2);
         assert_eq!(inside.rooms.len(), 1);
+    }
+
+    #[test]
+    fn a_passage_the_rooms_do_not_name_as_a_door_is_still_taken() {
+        // The rooms relabelled: everything left of x = 6 m is room 1, right of it room 2,
+        // so room 1 spans the first door and the border between 1 and 2 is no door at all.
+        let (map, _, topology) = three_rooms([1.0, 1.0]);
+        let labels: Vec<u32> = (0..map.width * map.height)
+            .map(|i| if (i % map.width) < 120 { 1 } else { 2 })
+            .collect();
+        let mut routes = RouteMap::new(Traversable::of(&map, 0.3, 0.0), labels, topology);
+        let route = routes
+            .route(Point2::new(1.0, 1.5), Point2::new(11.0, 1.5))
+            .expect("a route");
+        assert_eq!(route.rooms, vec![1, 2]);
+        assert!(route.length_m < 10.3, "{}", route.length_m);
     }
 
     #[test]
