@@ -129,15 +129,12 @@ pub fn run(args: &Args) -> Result<()> {
             json,
         } => {
             let limits = motion.limits();
-            let planar = |path: &PathBuf| -> Result<Vec<(f64, hybridmap_geometry::Pose2)>> {
-                let mut poses: Vec<_> = read_tum(path, &limits)?
-                    .iter()
-                    .map(|p| (p.timestamp_s, p.planar()))
-                    .collect();
-                poses.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Ok(poses)
-            };
-            let e = evaluate_trajectory(&planar(estimate)?, &planar(truth)?, *max_dt, *segment)?;
+            let e = evaluate_trajectory(
+                &planar_poses(estimate, &limits)?,
+                &planar_poses(truth, &limits)?,
+                *max_dt,
+                *segment,
+            )?;
             if *json {
                 println!("{}", serde_json::to_string_pretty(&e)?);
             } else {
@@ -322,17 +319,9 @@ fn route(
     use hybridmap::route_map::{Grid, load_route_map};
     use hybridmap_eval::route::{fine_frame, score_routes, true_obstacles};
     let limits = hybridmap_formats::motion_limits::MotionLimits::default();
-    let planar = |path: &Path| -> Result<Vec<(f64, hybridmap_geometry::Pose2)>> {
-        let mut poses: Vec<_> = read_tum(path, &limits)?
-            .iter()
-            .map(|p| (p.timestamp_s, p.planar()))
-            .collect();
-        poses.sort_by(|a, b| a.0.total_cmp(&b.0));
-        Ok(poses)
-    };
     let alignment = evaluate_trajectory(
-        &planar(&map_dir.join("trajectory.tum"))?,
-        &planar(&run_dir.join("truth/trajectory.tum"))?,
+        &planar_poses(&map_dir.join("trajectory.tum"), &limits)?,
+        &planar_poses(&run_dir.join("truth/trajectory.tum"), &limits)?,
         0.02,
         1.0,
     )?
@@ -403,4 +392,17 @@ fn route(
         );
     }
     Ok(())
+}
+
+/// The planar poses of a TUM file, `(stamp, pose)` in time order.
+fn planar_poses(
+    path: &Path,
+    limits: &hybridmap_formats::motion_limits::MotionLimits,
+) -> Result<Vec<(f64, hybridmap_geometry::Pose2)>> {
+    let mut poses: Vec<_> = read_tum(path, limits)?
+        .iter()
+        .map(|p| (p.timestamp_s, p.planar()))
+        .collect();
+    poses.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(poses)
 }

@@ -18,7 +18,8 @@ pub enum Usable {
     Yes,
     /// Narrower than the robot's diameter.
     TooNarrow,
-    /// No traversable cell near its middle (the grid is blocked there).
+    /// The grid lets the robot through nowhere near its middle (no portal between its two
+    /// rooms there).
     Blocked,
 }
 
