@@ -357,6 +357,8 @@ fn help_lists_the_embedded_worlds_and_an_unknown_world_names_them() {
         &["eval", "rooms"],
         &["eval", "trajectory"],
         &["eval", "topology"],
+        &["eval", "route"],
+        &["route"],
     ] {
         let mut args = command.to_vec();
         args.push("--help");
