@@ -211,7 +211,9 @@ pub fn descend(
 
 /// The length of a polyline, metres.
 pub fn length_m(path: &[Point2]) -> f64 {
-    path.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    // A fold from +0: an empty sum of floats is -0.
+    path.windows(2)
+        .fold(0.0, |sum, w| sum + (w[1] - w[0]).norm())
 }
 
 /// The centers of a cell path's cells where its direction changes (and its ends).

@@ -443,6 +443,11 @@ impl RouteMap {
         }
         rooms.dedup();
         let mut path = smooth(&self.grid, &cells);
+        // From the points asked for, not their cells' centers (a path of one cell is the
+        // straight line between them).
+        if path.len() < 2 {
+            path = vec![from, to];
+        }
         if let Some(first) = path.first_mut() {
             *first = from;
         }
@@ -671,6 +676,12 @@ mod tests {
         let inside = map.route(a, Point2::new(3.0, 2.4)).expect("inside");
         assert_eq!(inside.path.len(), 2);
         assert_eq!(inside.rooms.len(), 1);
+        // To where it stands: nowhere.
+        let here = map.route(a, a).expect("here");
+        assert_eq!(
+            (here.path.len(), here.length_m.to_bits()),
+            (2, 0.0f64.to_bits())
+        );
     }
 
     #[test]
