@@ -26,7 +26,7 @@ use hybridmap_formats::map_server::{write_map, write_png};
 use hybridmap_formats::tum::{StampedPose, write_tum};
 use hybridmap_formats::write_atomically;
 use hybridmap_formats::write_bytes_atomically;
-use hybridmap_nav::{RouteMap, Traversable};
+use hybridmap_nav::RouteMap;
 use hybridmap_pipeline::HybridRun;
 use serde_json::{Value, json};
 use std::path::Path;
@@ -98,34 +98,30 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     Ok(())
 }
 
+/// What `map` writes beside the run itself: its evaluation against the truth, if any, the
+/// report, and the routes on its hybrid grid the route graph is computed with.
+pub struct Extras<'a> {
+    /// Scores against the truth.
+    pub evaluation: Option<&'a MapEvaluation>,
+    /// `report.html`.
+    pub report_html: &'a str,
+    /// Routes on the hybrid grid.
+    pub routes: &'a RouteMap,
+}
+
 /// Writes every output into `out` (which must not exist unless `replace`), as a whole
 /// ([`hybridmap_formats::out_dir::write_whole`]).
-pub fn write_outputs(
-    out: &Path,
-    replace: bool,
-    run: &HybridRun,
-    evaluation: Option<&MapEvaluation>,
-    report_html: &str,
-) -> Result<()> {
+pub fn write_outputs(out: &Path, replace: bool, run: &HybridRun, extras: &Extras) -> Result<()> {
     hybridmap_formats::out_dir::write_whole(out, replace, |staging| {
         std::fs::create_dir_all(staging.join("planes"))
             .with_context(|| format!("cannot create {}", staging.display()))?;
-        write_all(staging, run, evaluation, report_html)
+        write_all(staging, run, extras)
     })
 }
 
-/// The robot radius the route graph's costs are computed for, metres (`route`'s default).
-pub const ROUTE_GRAPH_RADIUS_M: f64 = 0.3;
-
 /// The hybrid map's rooms and doors as a nav2 route graph, its edge costs the travel
-/// distances on the hybrid grid for a robot of [`ROUTE_GRAPH_RADIUS_M`].
-fn route_graph(run: &HybridRun) -> Value {
-    let grid = Traversable::of(
-        &run.map_hybrid,
-        ROUTE_GRAPH_RADIUS_M,
-        hybridmap_nav::DEFAULT_MARGIN_M,
-    );
-    let routes = RouteMap::new(grid, run.segmentation.labels.clone(), run.topology.clone());
+/// distances `routes` (on the hybrid grid) finds.
+fn route_graph(run: &HybridRun, routes: &RouteMap) -> Value {
     let mut centers = Vec::new();
     let mut edges = Vec::new();
     for room in &run.topology.rooms {
@@ -138,12 +134,12 @@ fn route_graph(run: &HybridRun) -> Value {
     route_graph_geojson(&run.topology, &centers, &edges)
 }
 
-fn write_all(
-    dir: &Path,
-    run: &HybridRun,
-    evaluation: Option<&MapEvaluation>,
-    report_html: &str,
-) -> Result<()> {
+fn write_all(dir: &Path, run: &HybridRun, extras: &Extras) -> Result<()> {
+    let Extras {
+        evaluation,
+        report_html,
+        routes,
+    } = *extras;
     write_map(&dir.join("map_2d.yaml"), &run.map_2d)?;
     write_png(&dir.join("map_2d.png"), &run.map_2d)?;
     write_map(&dir.join("map_hybrid.yaml"), &run.map_hybrid)?;
@@ -168,7 +164,7 @@ fn write_all(
     write_rooms_png(&dir.join("rooms.png"), &run.segmentation)?;
     let rooms_2d = dir.join("rooms_2d.png");
     write_bytes_atomically(&rooms_2d, &rooms_png(&rooms_2d, &run.segmentation_2d)?)?;
-    write_json(&dir.join("topology.geojson"), &route_graph(run))?;
+    write_json(&dir.join("topology.geojson"), &route_graph(run, routes))?;
     write_json(&dir.join("topology.json"), &hybrid_topology_json(run))?;
     write_json(
         &dir.join("topology_2d.json"),

@@ -4,32 +4,13 @@
 
 mod common;
 
-use common::{generated_plan, hybridmap, json, s, stderr, write_grey_png};
+use common::{generated_plan, hybridmap, json, s, simulate_plan, stderr};
 use std::path::{Path, PathBuf};
 
 /// A run of a three-room generated plan, mapped: `(map_dir, room rectangles)`.
 fn mapped_plan(dir: &Path) -> (PathBuf, Vec<[f64; 4]>) {
     let plan_px = generated_plan(3, 11);
-    let plan = dir.join("plan.png");
-    let furnished = dir.join("plan_furnitures.png");
-    write_grey_png(&plan, plan_px.width, plan_px.height, &plan_px.plain);
-    write_grey_png(
-        &furnished,
-        plan_px.width,
-        plan_px.height,
-        &plan_px.furnished,
-    );
-    let run = dir.join("run");
-    let o = hybridmap(&[
-        "simulate",
-        "--world",
-        s(&plan),
-        "--plan-furniture",
-        s(&furnished),
-        "--out",
-        s(&run),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let run = simulate_plan(dir, &plan_px, "plan", &[]);
     let map = dir.join("map");
     let o = hybridmap(&["map", s(&run), "--out", s(&map)]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -44,7 +25,7 @@ fn routes_cross_the_rooms_on_both_grids_and_bad_queries_say_why() {
     // From the scan stop of the first room to that of the last (the most open places), on
     // both grids; the simulated odometry starts at the true start pose, so the map frame is
     // the world's up to the SLAM error.
-    let stops = json(&tmp.path().join("run/truth/sweeps.json"));
+    let stops = json(&tmp.path().join("plan_run/truth/sweeps.json"));
     let stop_in = |r: &[f64; 4]| -> [f64; 2] {
         stops["stops"]
             .as_array()
@@ -168,7 +149,7 @@ fn routes_cross_the_rooms_on_both_grids_and_bad_queries_say_why() {
 fn routes_are_scored_against_the_truth() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (map, _) = mapped_plan(tmp.path());
-    let run = tmp.path().join("run");
+    let run = tmp.path().join("plan_run");
     let o = hybridmap(&["eval", "route", s(&map), s(&run), "--pairs", "30", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");

@@ -5,7 +5,7 @@ mod common;
 
 use common::{
     Door, Furniture, PLAN_RESOLUTION_M, Room, Row, Waypoint, generated_plan, hybridmap, json,
-    rooms_in_a_row, s, simulate, stderr, write_grey_png,
+    rooms_in_a_row, s, simulate, simulate_plan, stderr, write_grey_png,
 };
 use hybridmap::run_dir::{SweepIndex, read_json};
 use hybridmap_formats::carmen::{LaserKind, ParseMode, read_log};
@@ -221,28 +221,13 @@ fn a_floor_plan_is_segmented_furnished_toured_and_mapped() {
     for seed in 1..=3u64 {
         let n_rooms = 2 + seed as usize % 2;
         let plan_px = generated_plan(n_rooms, seed);
-        let plan = tmp.path().join(format!("plan{seed}.png"));
-        let furnished = tmp.path().join(format!("plan{seed}_furnitures.png"));
-        write_grey_png(&plan, plan_px.width, plan_px.height, &plan_px.plain);
-        write_grey_png(
-            &furnished,
-            plan_px.width,
-            plan_px.height,
-            &plan_px.furnished,
+        let seed_arg = seed.to_string();
+        let run = simulate_plan(
+            tmp.path(),
+            &plan_px,
+            &format!("plan{seed}"),
+            &["--seed", &seed_arg],
         );
-        let run = tmp.path().join(format!("run{seed}"));
-        let o = hybridmap(&[
-            "simulate",
-            "--world",
-            s(&plan),
-            "--plan-furniture",
-            s(&furnished),
-            "--seed",
-            &seed.to_string(),
-            "--out",
-            s(&run),
-        ]);
-        assert!(o.status.success(), "seed {seed}: {}", stderr(&o));
         // One scan stop in each room, where the truth says the robot stood.
         let truth: SweepIndex = read_json(&run.join("truth/sweeps.json")).expect("sweeps.json");
         let mut visited: Vec<usize> = truth
@@ -274,7 +259,7 @@ fn a_floor_plan_is_segmented_furnished_toured_and_mapped() {
     }
     // And `map` takes such a run: every room and door found, against the plan's truth.
     let out = tmp.path().join("map1");
-    let o = hybridmap(&["map", s(&tmp.path().join("run1")), "--out", s(&out)]);
+    let o = hybridmap(&["map", s(&tmp.path().join("plan1_run")), "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let topology = &json(&out.join("evaluation.json"))["topology"];
     let n_rooms = 3;

@@ -97,7 +97,7 @@ enum What {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// The robot's radius, metres.
-        #[arg(long, default_value_t = 0.3, value_name = "M")]
+        #[arg(long, default_value_t = hybridmap_nav::DEFAULT_RADIUS_M, value_name = "M")]
         radius: f64,
         /// The clearance routes keep beyond the radius, metres.
         #[arg(long, default_value_t = hybridmap_nav::DEFAULT_MARGIN_M, value_name = "M")]

@@ -3,7 +3,7 @@
 use super::input::InputArgs;
 use super::progress::Bars;
 use anyhow::{Context, Result};
-use hybridmap::map_out::write_outputs;
+use hybridmap::map_out::{Extras, write_outputs};
 use hybridmap::run_dir;
 use hybridmap_eval::{MapEvaluation, evaluate_map};
 use hybridmap_formats::carmen::ReadOptions;
@@ -72,12 +72,19 @@ pub fn map_run(
         .ok()
         .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .unwrap_or_else(|| run.display().to_string());
+    let mut routes = hybridmap::example_route::hybrid_routes(&result);
     let example = hybridmap::example_route::example_route(
         &result,
+        &mut routes,
         loaded.truth.as_ref().zip(evaluation.as_ref()),
     );
     let html = report_html(&name, &result, evaluation.as_ref(), example.as_ref())?;
-    write_outputs(out, replace, &result, evaluation.as_ref(), &html)?;
+    let extras = Extras {
+        evaluation: evaluation.as_ref(),
+        report_html: &html,
+        routes: &routes,
+    };
+    write_outputs(out, replace, &result, &extras)?;
     let write_s = t.elapsed().as_secs_f64();
     print_summary(&result, evaluation.as_ref(), [load_s, eval_s, write_s]);
     if let Some(e) = &example {

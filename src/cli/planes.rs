@@ -147,15 +147,7 @@ fn print_summary(scans: usize, set: &ScanSet, map: &PlaneMap, evaluation: Option
         map.planes.len(),
         map.point_planes.iter().filter(|&&p| p >= 0).count()
     );
-    for label in [
-        PlaneLabel::Floor,
-        PlaneLabel::Ceiling,
-        PlaneLabel::Wall,
-        PlaneLabel::WallCandidate,
-        PlaneLabel::Table,
-        PlaneLabel::Shelf,
-        PlaneLabel::Other,
-    ] {
+    for label in PlaneLabel::ALL {
         let n = map.planes.iter().filter(|p| p.label == label).count();
         if n > 0 {
             println!("  {:<12} {n}", label.as_str());

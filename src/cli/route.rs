@@ -34,7 +34,7 @@ pub struct Args {
     #[arg(long, value_name = "ID")]
     pub to_room: Option<u32>,
     /// The robot's radius, metres.
-    #[arg(long, default_value_t = 0.3, value_name = "M")]
+    #[arg(long, default_value_t = hybridmap_nav::DEFAULT_RADIUS_M, value_name = "M")]
     pub radius: f64,
     /// The clearance kept beyond the radius, metres, for the map's own error (its poses and
     /// 3D footprints are off by a few centimetres).

@@ -371,3 +371,27 @@ pub fn write_grey_png(path: &Path, width: usize, height: usize, pixels: &[u8]) {
         .save(path)
         .expect("write png");
 }
+
+/// Writes `plan` as `DIR/NAME.png` and `DIR/NAME_furnitures.png` and simulates it, furnished,
+/// into `DIR/NAME_run` with the options `extra`; panics with the command's stderr when it
+/// fails. Returns the run directory.
+pub fn simulate_plan(dir: &Path, plan: &GeneratedPlan, name: &str, extra: &[&str]) -> PathBuf {
+    let plain = dir.join(format!("{name}.png"));
+    let furnished = dir.join(format!("{name}_furnitures.png"));
+    write_grey_png(&plain, plan.width, plan.height, &plan.plain);
+    write_grey_png(&furnished, plan.width, plan.height, &plan.furnished);
+    let run = dir.join(format!("{name}_run"));
+    let mut args = vec![
+        "simulate",
+        "--world",
+        s(&plain),
+        "--plan-furniture",
+        s(&furnished),
+        "--out",
+        s(&run),
+    ];
+    args.extend_from_slice(extra);
+    let o = hybridmap(&args);
+    assert!(o.status.success(), "{name}: {}", stderr(&o));
+    run
+}

@@ -119,17 +119,31 @@ pub fn true_obstacles(
     }
 }
 
-/// Whether `path` (map frame), swept by a disc of `radius_m`, meets a true obstacle in the
-/// robot's band (see [`true_obstacles`] for `frame` and `world_from_map`).
-pub fn collides_with_truth(
-    world: &WorldTruth,
-    world_from_map: &Pose2,
-    frame: &OccupancyMap,
-    path: &[Point2],
-    radius_m: f64,
-) -> bool {
-    let obstacles = true_obstacles(world, &world_from_map.inverse(), &fine_frame(frame));
-    collision(&Traversable::of(&obstacles.map, radius_m, 0.0), path).is_some()
+/// The true world a map's paths are checked against: its obstacles in the robot's band on
+/// a fine grid over the map ([`fine_frame`]), made once for any number of paths.
+pub struct TruthCheck {
+    truth: Traversable,
+}
+
+impl TruthCheck {
+    /// The check for paths on the grid `frame` (see [`true_obstacles`] for `frame` and
+    /// `world_from_map`) of a robot of `radius_m`.
+    pub fn new(
+        world: &WorldTruth,
+        world_from_map: &Pose2,
+        frame: &OccupancyMap,
+        radius_m: f64,
+    ) -> Self {
+        let obstacles = true_obstacles(world, &world_from_map.inverse(), &fine_frame(frame));
+        TruthCheck {
+            truth: Traversable::of(&obstacles.map, radius_m, 0.0),
+        }
+    }
+
+    /// Whether `path` (map frame), swept by the robot's disc, meets a true obstacle.
+    pub fn collides(&self, path: &[Point2]) -> bool {
+        collision(&self.truth, path).is_some()
+    }
 }
 
 /// The cell size collisions are checked at, metres: fine enough that the truth's own

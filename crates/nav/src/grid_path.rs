@@ -269,8 +269,6 @@ pub fn smooth(t: &Traversable, cells: &[usize]) -> Vec<Point2> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hybridmap_formats::map_server::OccupancyMap;
-    use hybridmap_geometry::Pose2;
 
     /// 100 x 60 cells of 0.05 m, a wall across x = 2.5 m with a gap at y 2.2..2.8 m.
     fn walled() -> Traversable {
@@ -281,13 +279,7 @@ mod tests {
                 cells[r * w + 50] = 100;
             }
         }
-        let map = OccupancyMap {
-            width: w,
-            height: h,
-            resolution_m: 0.05,
-            origin: Pose2::IDENTITY,
-            cells,
-        };
+        let map = crate::traversable::test_map(w, h, cells);
         Traversable::of(&map, 0.2, 0.0)
     }
 

@@ -19,6 +19,9 @@ mod traversable;
 pub use route::{Route, RouteError, RouteMap, Usable};
 pub use traversable::Traversable;
 
+/// The robot's radius routes are planned for by default, metres.
+pub const DEFAULT_RADIUS_M: f64 = 0.3;
+
 /// The clearance a route keeps beyond the robot's radius by default, metres: for the map's
 /// own error (its SLAM poses and the 3D footprints drawn from sampled points are off by a
 /// few centimetres).

@@ -632,13 +632,7 @@ mod tests {
                 }
             }
         }
-        let map = OccupancyMap {
-            width: w,
-            height: h,
-            resolution_m: 0.05,
-            origin: Pose2::IDENTITY,
-            cells,
-        };
+        let map = crate::traversable::test_map(w, h, cells);
         let space = FreeSpace::from_occupancy(w, h, 0.05, Pose2::IDENTITY, &map.cells);
         let (topology, segmentation) = topological_map(&space, &TopologyConfig::default());
         (map, segmentation.labels, topology)

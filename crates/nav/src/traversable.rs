@@ -121,6 +121,19 @@ impl Traversable {
     }
 }
 
+/// A map of `width x height` cells of 5 cm with its lower-left corner at the origin, for
+/// tests.
+#[cfg(test)]
+pub(crate) fn test_map(width: usize, height: usize, cells: Vec<i8>) -> OccupancyMap {
+    OccupancyMap {
+        width,
+        height,
+        resolution_m: 0.05,
+        origin: Pose2::IDENTITY,
+        cells,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,13 +149,7 @@ mod tests {
         for c in 0..w {
             cells[(h - 1) * w + c] = -1;
         }
-        let map = OccupancyMap {
-            width: w,
-            height: h,
-            resolution_m: 0.05,
-            origin: Pose2::IDENTITY,
-            cells,
-        };
+        let map = test_map(w, h, cells);
         let t = Traversable::of(&map, 0.15, 0.05);
         // Column 15 is 5 cells (0.25 m) from the wall: 0.25 >= 0.15 + 0.05 + 0.035.
         assert!(t.ok[5 * w + 15]);

@@ -34,6 +34,17 @@ pub enum PlaneLabel {
 }
 
 impl PlaneLabel {
+    /// Every label, in the order reports list them.
+    pub const ALL: [PlaneLabel; 7] = [
+        PlaneLabel::Floor,
+        PlaneLabel::Ceiling,
+        PlaneLabel::Wall,
+        PlaneLabel::WallCandidate,
+        PlaneLabel::Table,
+        PlaneLabel::Shelf,
+        PlaneLabel::Other,
+    ];
+
     /// The label as written in files.
     pub fn as_str(&self) -> &'static str {
         match self {

@@ -37,10 +37,6 @@ pub(crate) fn escape(text: &str) -> String {
 /// An example route the report shows on both grids.
 #[derive(Debug, Clone)]
 pub struct ExampleRoute {
-    /// Where it starts and where it ends, map frame.
-    pub from: hybridmap_geometry::Point2,
-    /// See `from`.
-    pub to: hybridmap_geometry::Point2,
     /// What the start and the goal are, for the caption.
     pub between: String,
     /// On the planar grid alone, then on the hybrid grid.

@@ -174,20 +174,24 @@ impl MapCanvas {
         )
     }
 
-    /// A planned route: a thick line from a ring at its start to a disc at its goal.
-    pub fn route(&self, path: &[Point2]) -> String {
-        let sw = self.stroke();
-        let pts: Vec<String> = path
-            .iter()
+    /// Map-frame points as an SVG `points` list.
+    pub fn points(&self, path: &[Point2]) -> String {
+        path.iter()
             .map(|&p| {
                 let (x, y) = self.to_svg(p);
                 format!("{x:.1},{y:.1}")
             })
-            .collect();
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    /// A planned route: a thick line from a ring at its start to a disc at its goal.
+    pub fn route(&self, path: &[Point2]) -> String {
+        let sw = self.stroke();
         let mut s = format!(
             "<polyline points=\"{}\" fill=\"none\" stroke=\"{ROUTE_COLOUR}\" stroke-width=\"{:.2}\" \
              stroke-linejoin=\"round\" stroke-linecap=\"round\"/>\n",
-            pts.join(" "),
+            self.points(path),
             3.0 * sw
         );
         if let (Some(&a), Some(&b)) = (path.first(), path.last()) {
@@ -209,18 +213,11 @@ impl MapCanvas {
         let (f, sw) = (self.font, self.stroke());
         let mut s = String::new();
         if path.len() > 1 {
-            let pts: Vec<String> = path
-                .iter()
-                .map(|&p| {
-                    let (x, y) = self.to_svg(p);
-                    format!("{x:.1},{y:.1}")
-                })
-                .collect();
             let _ = writeln!(
                 s,
                 "<polyline points=\"{}\" fill=\"none\" stroke=\"{PATH_COLOUR}\" stroke-width=\"{:.2}\" \
                  stroke-opacity=\"0.8\" stroke-linejoin=\"round\"/>",
-                pts.join(" "),
+                self.points(path),
                 2.0 * sw
             );
         }

@@ -363,16 +363,7 @@ fn planes_svg(planes: &PlaneMap, at: (usize, Point2), metres_across: f64, size: 
 /// Each stop's planes from above on one common scale, with the labels' key.
 pub(crate) fn stop_planes(s: &mut String, run: &HybridRun) {
     s.push_str("<h2>Planes of each stop, from above</h2>\n");
-    let labels = [
-        PlaneLabel::Floor,
-        PlaneLabel::Ceiling,
-        PlaneLabel::Wall,
-        PlaneLabel::WallCandidate,
-        PlaneLabel::Table,
-        PlaneLabel::Shelf,
-        PlaneLabel::Other,
-    ];
-    let mut items: Vec<(Swatch, &str)> = labels
+    let mut items: Vec<(Swatch, &str)> = PlaneLabel::ALL
         .iter()
         .map(|&l| {
             let [r, g, b] = label_colour(l);

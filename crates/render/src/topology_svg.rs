@@ -45,16 +45,7 @@ pub(crate) fn topology_overlay(
     topo: &TopologicalMap,
 ) -> Result<String, RenderError> {
     let to_svg = |p: Point2| canvas.to_svg(p);
-    let points = |vertices: &[Point2]| {
-        vertices
-            .iter()
-            .map(|&p| {
-                let (x, y) = to_svg(p);
-                format!("{x:.1},{y:.1}")
-            })
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
+    let points = |vertices: &[Point2]| canvas.points(vertices);
     let mut s = String::new();
     let stroke = canvas.stroke();
     for r in &topo.rooms {
