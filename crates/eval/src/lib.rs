@@ -10,10 +10,12 @@
 //! * [`walls`]: wall recall by length;
 //! * [`planes`]: Hoover et al.'s plane detection, label accuracy, rectangle errors;
 //!   [`plane_map`]: a plane map against a simulated run's per-point truth;
+//! * [`obstacles`]: phantom obstacles on open floor, chairs' seats marked;
 //! * [`map`]: the whole hybrid map against a simulated run's truth;
 //! * [`truth`]: `truth/world.json`, the truth of a world.
 
 pub mod map;
+pub mod obstacles;
 pub mod plane_map;
 pub mod planes;
 pub mod route;

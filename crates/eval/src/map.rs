@@ -1,11 +1,12 @@
 //! `hybridmap map` against a simulated run's truth: pose, rooms and doors (2D alone and
 //! hybrid), wall recall by length (2D alone and hybrid), table tops and planes.
 
+use crate::obstacles::{ObstacleScores, obstacle_scores};
 use crate::plane_map::{Evaluation as PlanesEvaluation, StopTruth, evaluate as evaluate_planes};
 use crate::topology::{FoundDoor, FoundRoom, TopologyScores, score_topology};
 use crate::topology_truth::{found_topology, true_topology};
 use crate::trajectory::{EvalError, TrajectoryErrors, evaluate_trajectory};
-use crate::walls::{WallRecall, face_at_height, wall_recall};
+use crate::walls::{WallRecall, face_at_height, hidden_wall_recall, wall_recall};
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_fusion::PlaceKind;
 use hybridmap_geometry::{Point2, Polygon2, Pose2};
@@ -18,6 +19,12 @@ use serde::Serialize;
 pub const WALL_CUT_M: f64 = 0.5;
 /// A wall sample is found when an occupied cell lies this near, metres.
 pub const WALL_TOLERANCE_M: f64 = 0.1;
+/// Height of the simulator's planar scanners above the floor, metres: furniture cut there
+/// hides the walls behind it from them.
+pub const PLANAR_SCAN_HEIGHT_M: f64 = 0.1;
+/// Furniture faces shorter than this at the planar scanners' height (legs) hide no wall,
+/// metres.
+pub const MIN_BLOCKER_M: f64 = 0.1;
 /// A found table top matches a true one when its center lies inside it or this near.
 pub const TABLE_TOLERANCE_M: f64 = 0.3;
 /// A true table top is observable when the sweeps put at least this many points on it
@@ -65,6 +72,16 @@ pub struct MapEvaluation {
     pub walls_2d: WallRecall,
     /// Wall recall of the hybrid grid.
     pub walls: WallRecall,
+    /// Recall of the walls hidden behind furniture from the planar scanners, planar grid.
+    pub hidden_walls_2d: WallRecall,
+    /// Recall of the hidden walls, hybrid grid.
+    pub hidden_walls: WallRecall,
+    /// True doors the planar grid's topology found and the hybrid one did not.
+    pub doors_lost: usize,
+    /// Phantom obstacles and chairs of the planar grid.
+    pub obstacles_2d: ObstacleScores,
+    /// Phantom obstacles and chairs of the hybrid grid.
+    pub obstacles: ObstacleScores,
     /// Table tops.
     pub tables: TableScores,
     /// The merged planes against the per-point truth.
@@ -128,6 +145,29 @@ pub fn evaluate(truth: &RunTruth, result: &HybridRun) -> Result<MapEvaluation, E
     };
     let walls_2d = recall(&result.map_2d);
     let walls = recall(&result.map_hybrid);
+    let blockers: Vec<_> = world
+        .surfaces
+        .iter()
+        .filter(|s| s.furniture.is_some() && s.plane.normal.z.abs() < 0.3)
+        .flat_map(|s| {
+            let polygon: Vec<[f64; 3]> = s.polygon.iter().map(|p| [p.x, p.y, p.z]).collect();
+            face_at_height(&polygon, world.floor_z_m + PLANAR_SCAN_HEIGHT_M)
+        })
+        .filter(|b| b.length() >= MIN_BLOCKER_M)
+        .collect();
+    let hidden = |map: &OccupancyMap| {
+        hidden_wall_recall(&faces, &blockers, 0.02, |p| {
+            occupied_near(map, map_from_world.transform_point(p), WALL_TOLERANCE_M)
+        })
+    };
+    let hidden_walls_2d = hidden(&result.map_2d);
+    let hidden_walls = hidden(&result.map_hybrid);
+    let doors_lost = topology_2d
+        .doors
+        .iter()
+        .zip(&topology.doors)
+        .filter(|(d2, dh)| d2.found && !dh.found)
+        .count();
 
     let planes_truth = &truth.stops;
     let mut points_on = vec![0usize; world.surfaces.len()];
@@ -155,6 +195,8 @@ pub fn evaluate(truth: &RunTruth, result: &HybridRun) -> Result<MapEvaluation, E
         .map(|p| (world_from_map.transform_point(p.centroid), p.height_m))
         .collect();
     let tables = score_tables(&true_tables, &found_tables);
+    let obstacles_2d = obstacle_scores(world, &points_on, &world_from_map, &result.map_2d);
+    let obstacles = obstacle_scores(world, &points_on, &world_from_map, &result.map_hybrid);
 
     let planes = evaluate_planes(&result.merged_planes, planes_truth);
     let people = people_scores(result, &planes_truth.surfaces);
@@ -164,6 +206,11 @@ pub fn evaluate(truth: &RunTruth, result: &HybridRun) -> Result<MapEvaluation, E
         topology,
         walls_2d,
         walls,
+        hidden_walls_2d,
+        hidden_walls,
+        doors_lost,
+        obstacles_2d,
+        obstacles,
         tables,
         planes,
         people,

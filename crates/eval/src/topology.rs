@@ -84,6 +84,9 @@ pub struct TopologyScores {
     pub doors_found: usize,
     /// Found doors matched to no true door.
     pub extra_doors: usize,
+    /// F1 of the doors: the harmonic mean of the share of true doors found and the share
+    /// of found doors that are true (1 when there are none of either).
+    pub door_f1: f64,
     /// Mean rectangle IoU over the true rooms (unmatched ones count 0).
     pub mean_iou: f64,
     /// Smallest rectangle IoU over the true rooms.
@@ -167,11 +170,20 @@ pub fn score_topology(
         })
         .collect();
     let n = truth.len().max(1) as f64;
+    let doors_found = doors.iter().filter(|d| d.found).count();
+    let extra_doors = door_used.iter().filter(|&&u| !u).count();
+    // 2 tp / (2 tp + fp + fn).
+    let wrong = extra_doors + (doors.len() - doors_found);
     TopologyScores {
         rooms_found: rooms.iter().filter(|r| r.found_id.is_some()).count(),
         extra_rooms: found_used.iter().filter(|&&u| !u).count(),
-        doors_found: doors.iter().filter(|d| d.found).count(),
-        extra_doors: door_used.iter().filter(|&&u| !u).count(),
+        doors_found,
+        extra_doors,
+        door_f1: if doors_found + wrong == 0 {
+            1.0
+        } else {
+            2.0 * doors_found as f64 / (2 * doors_found + wrong) as f64
+        },
         mean_iou: rooms.iter().map(|r| r.iou).sum::<f64>() / n,
         min_iou: rooms
             .iter()

@@ -56,6 +56,41 @@ pub fn wall_recall(
     step_m: f64,
     occupied_near: impl Fn(Point2) -> bool,
 ) -> WallRecall {
+    recall_where(faces, step_m, |_, _| true, occupied_near)
+}
+
+/// A wall is hidden where a piece of furniture stands in front of it: a `blocker` face
+/// (furniture cut at the planar scanners' height) roughly parallel to the wall (within 30
+/// degrees), at most this far from it, with the wall sample's foot on it, metres.
+pub const HIDDEN_REACH_M: f64 = 0.5;
+
+/// [`wall_recall`] of the parts of `faces` hidden behind `blockers` (see [`HIDDEN_REACH_M`]).
+pub fn hidden_wall_recall(
+    faces: &[Segment2],
+    blockers: &[Segment2],
+    step_m: f64,
+    occupied_near: impl Fn(Point2) -> bool,
+) -> WallRecall {
+    let behind = |face: &Segment2, p: Point2| {
+        let along = face.direction();
+        blockers.iter().any(|b| {
+            // The foot of p on the blocker's line, 0 to 1 along it (unclamped).
+            let t = (p - b.a).dot(&(b.b - b.a)) / (b.b - b.a).norm_squared();
+            (0.0..=1.0).contains(&t)
+                && b.direction().dot(&along).abs() >= 30f64.to_radians().cos()
+                && b.distance_to_point(&p) <= HIDDEN_REACH_M
+        })
+    };
+    recall_where(faces, step_m, behind, occupied_near)
+}
+
+/// The recall over the samples of `faces` where `counts` holds.
+fn recall_where(
+    faces: &[Segment2],
+    step_m: f64,
+    counts: impl Fn(&Segment2, Point2) -> bool,
+    occupied_near: impl Fn(Point2) -> bool,
+) -> WallRecall {
     let (mut found, mut total) = (0.0, 0.0);
     for f in faces {
         let length = f.length();
@@ -67,6 +102,9 @@ pub fn wall_recall(
         let piece = length / samples as f64;
         for k in 0..samples {
             let p = f.a + (f.b - f.a) * ((k as f64 + 0.5) / samples as f64);
+            if !counts(f, p) {
+                continue;
+            }
             total += piece;
             if occupied_near(p) {
                 found += piece;
@@ -111,5 +149,20 @@ mod tests {
         let r = wall_recall(&faces, 0.01, |p| p.x < 3.0);
         assert!((r.recall - 0.75).abs() < 1e-9 && (r.true_m - 4.0).abs() < 1e-9);
         assert_eq!(wall_recall(&[], 0.01, |_| false).recall, 1.0);
+    }
+
+    #[test]
+    fn hidden_walls_are_those_behind_a_parallel_blocker() {
+        let faces = [Segment2::new(Point2::new(0.0, 0.0), Point2::new(4.0, 0.0))];
+        // A sideboard's front 0.4 m in front of x in [1, 2.5], and its side, perpendicular.
+        let blockers = [
+            Segment2::new(Point2::new(1.0, 0.4), Point2::new(2.5, 0.4)),
+            Segment2::new(Point2::new(2.5, 0.4), Point2::new(2.5, 0.0)),
+            // Too far to hide the wall.
+            Segment2::new(Point2::new(3.0, 0.8), Point2::new(4.0, 0.8)),
+        ];
+        let r = hidden_wall_recall(&faces, &blockers, 0.01, |p| p.x < 2.0);
+        assert!((r.true_m - 1.5).abs() < 0.011, "{r:?}");
+        assert!((r.recall - 1.0 / 1.5).abs() < 0.01, "{r:?}");
     }
 }

@@ -5,12 +5,14 @@
 //! layer when enough of its points fall there, and *sees through* it when enough of its rays
 //! cross it without ending there. A 3D obstacle is a cell some stop hit and no layer of
 //! which as many stops saw through as hit: a table seen from one stop stays (no other ray
-//! crosses its top), a person who walked past one stop is rejected, because the other stops'
-//! rays went through where they stood, or the planar scans did, again and again, at their
-//! height, where the planar grid is free. Over cells the planar grid has free, a 3D obstacle
-//! must be seen from two stops (the table tops the planes found come in as footprints).
+//! crosses its top), a chair seat seen from one stop stays (nothing was seen behind it), a
+//! person who walked past one stop is rejected, because the other stops' rays went through
+//! where they stood, or the planar scans did, again and again, at their height, where the
+//! planar grid is free. The table tops and shelves the planes found come in as footprints:
+//! the cells their own points cover.
 
-use hybridmap_geometry::{Point2, Point3, Polygon2, Pose2};
+use crate::places::Footprint;
+use hybridmap_geometry::{Point2, Point3, Pose2, squared_distance_transform};
 use hybridmap_topology::components::label_components;
 use hybridmap_topology::free_space::{for_each_neighbour4, for_each_neighbour8};
 use rayon::prelude::*;
@@ -83,7 +85,8 @@ pub struct HybridConfig {
     pub band_m: [f64; 2],
     /// Height of the evidence layers in the band, metres.
     pub layer_m: f64,
-    /// Points of one stop in a cell's layer for the stop to hit it.
+    /// Points of one stop in a cell's layer and its eight neighbours' for the stop to hit
+    /// it (the cell holding one of them).
     pub min_hits: u32,
     /// Rays of one stop through a cell's layer for the stop to see through it.
     pub min_passes: u32,
@@ -92,6 +95,10 @@ pub struct HybridConfig {
     /// Wall points up to this height above the floor mark wall cells (below door lintels,
     /// so that doorways stay open), metres.
     pub wall_top_m: f64,
+    /// Gaps between obstacles narrower than twice this, where the 3D evidence took part,
+    /// are closed, metres: narrower than a robot, they are no passage, and what the only
+    /// stop that saw a chair could not see of its seat behind its back lies in one.
+    pub closing_m: f64,
     /// Free pockets smaller than this that the 3D obstacles cut off (the knee space under
     /// a desk) are closed, square metres.
     pub max_pocket_m2: f64,
@@ -103,20 +110,25 @@ pub struct HybridConfig {
     /// A connected blob of 3D evidence of which at least this part was seen through is
     /// rejected whole: a person's shoulders go with the legs the planar scans saw through.
     pub reject_blob_fraction: f64,
+    /// What one stop alone saw over free planar cells this near a cell seen through is
+    /// rejected (a person's body around their feet), metres.
+    pub person_reach_m: f64,
 }
 
 impl Default for HybridConfig {
     fn default() -> Self {
         HybridConfig {
             band_m: [0.05, 1.25],
-            layer_m: 0.15,
+            layer_m: 0.05,
             min_hits: 2,
             min_passes: 2,
             ray_stride: 3,
             wall_top_m: 1.8,
+            closing_m: 0.15,
             max_pocket_m2: 1.0,
             planar_scan_height_m: 0.1,
             reject_blob_fraction: 0.3,
+            person_reach_m: 0.4,
         }
     }
 }
@@ -140,8 +152,8 @@ pub struct HybridGrid {
 
 /// One stop's evidence: per cell, a bit per layer.
 struct StopEvidence {
-    hit: Vec<u16>,
-    through: Vec<u16>,
+    hit: Vec<u32>,
+    through: Vec<u32>,
     wall: Vec<bool>,
 }
 
@@ -152,12 +164,12 @@ pub fn hybrid_grid(
     frame: GridFrame,
     cells: &[i8],
     stops: &[StopCloud],
-    footprints: &[Polygon2],
+    footprints: &[&Footprint],
     config: &HybridConfig,
 ) -> HybridGrid {
     let n = frame.width * frame.height;
     let layers =
-        (((config.band_m[1] - config.band_m[0]) / config.layer_m).ceil() as usize).clamp(1, 16);
+        (((config.band_m[1] - config.band_m[0]) / config.layer_m).ceil() as usize).clamp(1, 32);
     let evidence: Vec<StopEvidence> = stops
         .par_iter()
         .map(|s| stop_evidence(&frame, s, layers, config))
@@ -178,6 +190,8 @@ pub fn hybrid_grid(
     let mut hit_stops = vec![0u32; layers];
     let mut through_stops = vec![0u32; layers];
     let mut seen_through = vec![false; n];
+    // How many stops hit each cell (in any layer).
+    let mut stops_hitting = vec![0u8; n];
     for (i, &planar) in cells.iter().enumerate().take(n) {
         if evidence.iter().all(|e| e.hit[i] == 0 && !e.wall[i]) {
             continue;
@@ -190,7 +204,18 @@ pub fn hybrid_grid(
                 through_stops[l] += u32::from((e.through[i] >> l) & 1);
             }
         }
-        let planar_free = is_free(planar);
+        // The planar scans saw through the cell and its neighbours: a cell off by the
+        // registration of the stop against the planar grid does not see through a chair leg.
+        let mut planar_free = is_free(planar);
+        for_each_neighbour8(
+            i % frame.width,
+            i / frame.width,
+            frame.width,
+            frame.height,
+            |j| {
+                planar_free &= is_free(cells[j]);
+            },
+        );
         if let Some(l) = planar_layer
             && planar_free
         {
@@ -199,13 +224,10 @@ pub fn hybrid_grid(
         let contradicted =
             (0..layers).any(|l| hit_stops[l] > 0 && through_stops[l] >= hit_stops[l]);
         let hit = hit_stops.iter().any(|&h| h > 0);
-        // Where the planar scans saw free space, one stop's glimpse is not enough: a thing
-        // there must be seen from two stops (table tops come in as footprints).
-        let stops_hitting = evidence.iter().filter(|e| e.hit[i] != 0).count();
-        let seen_once_over_free = planar_free && stops_hitting < 2;
-        if hit && (contradicted || seen_once_over_free) {
+        stops_hitting[i] = evidence.iter().filter(|e| e.hit[i] != 0).count().min(255) as u8;
+        if hit && contradicted {
             hybrid.rejected[i] = true;
-            seen_through[i] = contradicted;
+            seen_through[i] = true;
             continue;
         }
         if evidence.iter().any(|e| e.wall[i]) {
@@ -215,12 +237,19 @@ pub fn hybrid_grid(
             hybrid.occupy(i);
         }
     }
-    hybrid.reject_blobs(cells, &seen_through, config.reject_blob_fraction);
+    hybrid.reject_blobs(
+        cells,
+        &seen_through,
+        &stops_hitting,
+        config.reject_blob_fraction,
+    );
+    hybrid.reject_near_seen_through(cells, &seen_through, &stops_hitting, config.person_reach_m);
     for f in footprints {
-        for i in cells_inside(&frame, f) {
+        for i in cells_under(&frame, f) {
             hybrid.occupy(i);
         }
     }
+    hybrid.close_gaps(config.closing_m);
     hybrid.close_pockets(config.max_pocket_m2);
     hybrid
 }
@@ -237,10 +266,73 @@ impl HybridGrid {
         self.rejected[i] = false;
     }
 
+    /// Occupies the gaps narrower than twice `radius_m` between occupied cells, where 3D
+    /// evidence took part (the morphological closing of the occupied cells by a disc, kept
+    /// where it touches an added cell's neighbourhood): the part of a chair seat its back
+    /// hid from the only stop that saw it, the strip between a table and the wall. Every
+    /// cell it occupies lies within `radius_m` of an occupied one.
+    fn close_gaps(&mut self, radius_m: f64) {
+        let (w, h) = (self.frame.width, self.frame.height);
+        let r = radius_m / self.frame.resolution_m;
+        if r < 1.0 {
+            return;
+        }
+        let r2 = r * r;
+        let not_occupied: Vec<bool> = self.cells.iter().map(|&c| c != OCCUPIED).collect();
+        let dilated: Vec<bool> = squared_distance_transform(&not_occupied, w, h)
+            .into_iter()
+            .map(|d2| d2 <= r2)
+            .collect();
+        // Distance to the nearest cell 3D evidence added.
+        let not_added: Vec<bool> = self.added.iter().map(|&a| !a).collect();
+        let near_added = squared_distance_transform(&not_added, w, h);
+        let closed = squared_distance_transform(&dilated, w, h);
+        for i in 0..w * h {
+            if closed[i] > r2 && self.cells[i] != OCCUPIED && near_added[i] <= 4.0 * r2 {
+                self.occupy(i);
+            }
+        }
+    }
+
+    /// Rejects what only one stop saw over free planar cells within `reach_m` of a cell seen
+    /// through: the body of a person whose feet the planar scans then saw through, where it
+    /// touches furniture (whose blob is then not rejected whole), restoring the planar cells.
+    fn reject_near_seen_through(
+        &mut self,
+        base: &[i8],
+        seen_through: &[bool],
+        stops_hitting: &[u8],
+        reach_m: f64,
+    ) {
+        let (w, h) = (self.frame.width, self.frame.height);
+        let not_through: Vec<bool> = seen_through.iter().map(|&t| !t).collect();
+        let d2 = squared_distance_transform(&not_through, w, h);
+        let reach = reach_m / self.frame.resolution_m;
+        for i in 0..w * h {
+            if self.added[i]
+                && !self.wall[i]
+                && stops_hitting[i] < 2
+                && is_free(base[i])
+                && d2[i] <= reach * reach
+            {
+                self.cells[i] = base[i];
+                self.added[i] = false;
+                self.rejected[i] = true;
+            }
+        }
+    }
+
     /// Rejects, whole, each 8-connected blob of 3D evidence (added or rejected cells, not
-    /// walls) of which at least `fraction` was seen through by other stops, restoring the
-    /// planar cells `base`.
-    fn reject_blobs(&mut self, base: &[i8], seen_through: &[bool], fraction: f64) {
+    /// walls) of which at least `fraction` was seen through by other stops, or which only
+    /// one stop saw and some of which was seen through (a person that one stop caught, whose
+    /// feet the planar scans then saw through), restoring the planar cells `base`.
+    fn reject_blobs(
+        &mut self,
+        base: &[i8],
+        seen_through: &[bool],
+        stops_hitting: &[u8],
+        fraction: f64,
+    ) {
         let (w, h) = (self.frame.width, self.frame.height);
         let in_blob = |g: &HybridGrid, i: usize| (g.added[i] || g.rejected[i]) && !g.wall[i];
         let mut seen = vec![false; w * h];
@@ -263,7 +355,8 @@ impl HybridGrid {
                 });
             }
             let rejected = blob.iter().filter(|&&i| seen_through[i]).count();
-            if rejected as f64 >= fraction * blob.len() as f64 {
+            let seen_once = blob.iter().all(|&i| stops_hitting[i] < 2);
+            if rejected as f64 >= fraction * blob.len() as f64 || (seen_once && rejected > 0) {
                 for &i in &blob {
                     if self.added[i] {
                         self.cells[i] = base[i];
@@ -330,56 +423,35 @@ fn clip_to_box(
     (t0 < t1).then_some((t0, t1))
 }
 
-/// The cells of `frame` that `polygon` covers, if only in part: their centers lie inside it
-/// or within half a cell's diagonal of its boundary. A footprint is an obstacle, and a cell
-/// it reaches into is one a robot must not enter.
-fn cells_inside(frame: &GridFrame, polygon: &Polygon2) -> Vec<usize> {
-    let Some((lo, hi)) = polygon.bounds() else {
-        return Vec::new();
-    };
-    // Scan the grid-aligned box of the polygon's corners in grid coordinates.
-    let corners = [
-        frame.to_grid(lo),
-        frame.to_grid(hi),
-        frame.to_grid(Point2::new(lo.x, hi.y)),
-        frame.to_grid(Point2::new(hi.x, lo.y)),
-    ];
-    let c0 = corners
-        .iter()
-        .map(|c| c.0)
-        .fold(f64::INFINITY, f64::min)
-        .floor()
-        .max(0.0) as usize;
-    let c1 = corners
-        .iter()
-        .map(|c| c.0)
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .max(0.0) as usize;
-    let r0 = corners
-        .iter()
-        .map(|c| c.1)
-        .fold(f64::INFINITY, f64::min)
-        .floor()
-        .max(0.0) as usize;
-    let r1 = corners
-        .iter()
-        .map(|c| c.1)
-        .fold(f64::NEG_INFINITY, f64::max)
-        .ceil()
-        .max(0.0) as usize;
-    let reach = frame.resolution_m * std::f64::consts::FRAC_1_SQRT_2;
+/// The cells of `frame` a footprint reaches into, if only in part: a footprint is an
+/// obstacle, and a cell it reaches into is one a robot must not enter.
+fn cells_under(frame: &GridFrame, footprint: &Footprint) -> Vec<usize> {
     let mut out = Vec::new();
-    let (c0, r0) = (c0.saturating_sub(1), r0.saturating_sub(1));
-    for r in r0..=(r1 + 1).min(frame.height.saturating_sub(1)) {
-        for c in c0..=(c1 + 1).min(frame.width.saturating_sub(1)) {
-            let i = r * frame.width + c;
-            let center = frame.cell_center(i);
-            if polygon.contains(&center) || polygon.boundary_distance(&center) <= reach {
-                out.push(i);
+    for corner in footprint.squares() {
+        let (c0, r0) = frame.to_grid(corner);
+        let (c1, r1) = frame.to_grid(Point2::new(
+            corner.x + footprint.cell_m,
+            corner.y + footprint.cell_m,
+        ));
+        // The square's corners in grid coordinates (a grid turned against the map frame
+        // takes the box of the four).
+        let (c2, r2) = frame.to_grid(Point2::new(corner.x + footprint.cell_m, corner.y));
+        let (c3, r3) = frame.to_grid(Point2::new(corner.x, corner.y + footprint.cell_m));
+        let (cl, ch) = (c0.min(c1).min(c2).min(c3), c0.max(c1).max(c2).max(c3));
+        let (rl, rh) = (r0.min(r1).min(r2).min(r3), r0.max(r1).max(r2).max(r3));
+        // Half-open: a square ending on a cell border does not reach the next cell.
+        let span =
+            |lo: f64, hi: f64| lo.floor() as i64..=((hi.ceil() as i64) - 1).max(lo.floor() as i64);
+        for r in span(rl, rh) {
+            for c in span(cl, ch) {
+                if let Some(i) = frame.index_of_grid(c as f64 + 0.5, r as f64 + 0.5) {
+                    out.push(i);
+                }
             }
         }
     }
+    out.sort_unstable();
+    out.dedup();
     out
 }
 
@@ -468,12 +540,13 @@ fn stop_evidence(
             }
         }
     }
-    let mut hit = vec![0u16; n];
-    let mut through = vec![0u16; n];
+    let mut hit = vec![0u32; n];
+    let mut through = vec![0u32; n];
+    let (w, h_rows) = (frame.width, frame.height);
     for i in 0..n {
         for l in 0..layers {
             let (h, p) = (hits[i * layers + l], passes[i * layers + l]);
-            if u32::from(h) >= config.min_hits {
+            if h > 0 && neighbourhood_hits(&hits, i, l, layers, w, h_rows) >= config.min_hits {
                 hit[i] |= 1 << l;
             } else if h == 0 && u32::from(p) >= config.min_passes {
                 through[i] |= 1 << l;
@@ -488,6 +561,20 @@ fn stop_evidence(
             .map(|&c| u32::from(c) >= config.min_hits)
             .collect(),
     }
+}
+
+/// The points of layer `l` in cell `i` and its eight neighbours: a surface sampled more
+/// sparsely than one point per cell (a chair seat seen from afar) still hits its cells, a
+/// lone stray point does not.
+fn neighbourhood_hits(hits: &[u16], i: usize, l: usize, layers: usize, w: usize, h: usize) -> u32 {
+    let (c, r) = (i % w, i / w);
+    let mut sum = 0u32;
+    for rr in r.saturating_sub(1)..=(r + 1).min(h - 1) {
+        for cc in c.saturating_sub(1)..=(c + 1).min(w - 1) {
+            sum += u32::from(hits[(rr * w + cc) * layers + l]);
+        }
+    }
+    sum
 }
 
 #[cfg(test)]
@@ -586,12 +673,32 @@ mod tests {
         assert!(g.added[at(-1.58, 0.12)]);
     }
 
+    /// A footprint covering the rectangle `[x0, x1] x [y0, y1]` in 1 cm cells.
+    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Footprint {
+        let cell_m = 0.01;
+        let (width, height) = (
+            ((x1 - x0) / cell_m).round() as usize,
+            ((y1 - y0) / cell_m).round() as usize,
+        );
+        Footprint {
+            origin: Point2::new(x0, y0),
+            cell_m,
+            width,
+            height,
+            cells: vec![true; width * height],
+        }
+    }
+
     #[test]
-    fn what_one_stop_alone_saw_over_free_planar_cells_is_rejected() {
+    fn one_stop_suffices_where_nothing_was_seen_behind_and_a_person_is_rejected() {
         let frame = frame();
         let mut base = vec![0i8; frame.width * frame.height];
+        // A person who walked away (the planar grid is free where they stood), a table top
+        // and a chair's seat and back (legs only in the planar scan), all seen from one stop.
         let mut points = box_points(-1.7, -1.5, -0.1, 0.1, 0.0, 1.7);
         points.extend(box_points(1.0, 1.6, -0.3, 0.3, 0.7, 0.75));
+        points.extend(box_points(0.0, 0.45, -1.5, -1.05, 0.43, 0.46));
+        points.extend(box_points(0.0, 0.45, -1.5, -1.48, 0.46, 0.9));
         let stop = StopCloud {
             points: &points,
             sensor: Point3::new(0.0, 0.0, 1.0),
@@ -604,14 +711,15 @@ mod tests {
             g.rejected[at(-1.58, 0.12)] && g.cells[at(-1.58, 0.12)] == 0,
             "person"
         );
+        assert!(g.added[at(1.32, 0.32)], "the table's edge");
         assert!(
-            !g.added[at(1.32, 0.32)],
-            "one glimpse of the table over free cells"
+            g.added[at(0.22, -1.07)] && g.added[at(0.22, -1.49)],
+            "the chair"
         );
-        // The table as a plane's footprint stays.
-        let top = [Polygon2::rectangle(1.0, -0.3, 1.6, 0.3)];
-        let g = hybrid_grid(frame, &base, &[stop], &top, &HybridConfig::default());
-        assert!(g.added[at(1.32, 0.28)] && g.rejected[at(-1.58, 0.12)]);
+        // The table's footprint fills its top.
+        let top = rectangle(1.0, -0.3, 1.6, 0.3);
+        let g = hybrid_grid(frame, &base, &[stop], &[&top], &HybridConfig::default());
+        assert!(g.added[at(1.32, 0.0)] && g.rejected[at(-1.58, 0.12)]);
         // Where the planar grid saw the person (occupied), the 3D evidence agrees.
         base[at(-1.58, 0.12)] = 100;
         let g = hybrid_grid(frame, &base, &[stop], &[], &HybridConfig::default());
@@ -619,16 +727,40 @@ mod tests {
     }
 
     #[test]
+    fn a_footprint_marks_every_cell_it_reaches_into_and_no_other() {
+        let frame = frame();
+        let base = vec![0i8; frame.width * frame.height];
+        // 5 cm cells from -5 m: the footprint [1.01, 1.24] x [0.0, 0.1] reaches into the
+        // cells from x = 1.0 to 1.25, y = 0.0 to 0.1.
+        let f = rectangle(1.01, 0.0, 1.24, 0.1);
+        let g = hybrid_grid(
+            frame,
+            &base,
+            &[],
+            &[&f],
+            &HybridConfig {
+                max_pocket_m2: 0.0,
+                ..HybridConfig::default()
+            },
+        );
+        let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
+        assert!(g.added[at(1.01, 0.02)] && g.added[at(1.24, 0.07)]);
+        assert!(!g.added[at(0.98, 0.02)] && !g.added[at(1.27, 0.02)]);
+        assert!(!g.added[at(1.1, 0.12)] && !g.added[at(1.1, -0.02)]);
+    }
+
+    #[test]
     fn footprints_fill_and_cut_off_pockets_close() {
         let frame = frame();
         let base = vec![0i8; frame.width * frame.height];
         // A U of table footprints around a 0.3 x 0.3 m pocket, open on nothing but itself.
-        let footprints = [
-            Polygon2::rectangle(0.0, 0.0, 1.0, 0.3),
-            Polygon2::rectangle(0.0, 0.6, 1.0, 0.9),
-            Polygon2::rectangle(0.0, 0.3, 0.3, 0.6),
-            Polygon2::rectangle(0.6, 0.3, 1.0, 0.6),
+        let parts = [
+            rectangle(0.0, 0.0, 1.0, 0.3),
+            rectangle(0.0, 0.6, 1.0, 0.9),
+            rectangle(0.0, 0.3, 0.3, 0.6),
+            rectangle(0.6, 0.3, 1.0, 0.6),
         ];
+        let footprints: Vec<&Footprint> = parts.iter().collect();
         let g = hybrid_grid(frame, &base, &[], &footprints, &HybridConfig::default());
         let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
         assert!(g.added[at(0.5, 0.1)] && g.cells[at(0.5, 0.1)] == 100);

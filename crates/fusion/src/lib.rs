@@ -9,7 +9,8 @@
 //!    through rejected) and the 3D wall cells marked.
 //! 4. [`room_refinement`]: the room rectangles of the topological map pushed out to the 3D
 //!    walls hidden behind furniture.
-//! 5. [`places`](mod@places): table tops and shelves, the semantic places of each room.
+//! 5. [`places`](mod@places): table tops and shelves, the semantic places of each room, each
+//!    the cells its own points cover.
 
 pub mod hybrid_grid;
 pub mod places;
@@ -18,7 +19,7 @@ pub mod stop_poses;
 pub mod walls;
 
 pub use hybrid_grid::{GridFrame, HybridConfig, HybridGrid, StopCloud, hybrid_grid};
-pub use places::{Place, PlaceKind, places};
+pub use places::{Footprint, Place, PlaceConfig, PlaceKind, places};
 pub use room_refinement::{RefineConfig, refine_rectangles};
 pub use stop_poses::pose_at;
 pub use walls::{FusedWall, WallConfig, WallSegment, fuse_walls, wall_points, wall_segments};

@@ -1,7 +1,7 @@
 //! The settings of every stage of the hybrid pipeline, as one TOML/JSON document.
 
 use hybridmap_fusion::walls::WallConfig;
-use hybridmap_fusion::{HybridConfig, RefineConfig};
+use hybridmap_fusion::{HybridConfig, PlaceConfig, RefineConfig};
 use hybridmap_planes::PlanesConfig;
 use hybridmap_slam::SlamConfig;
 use hybridmap_topology::graph::TopologyConfig;
@@ -21,6 +21,8 @@ pub struct MapConfig {
     pub walls: WallConfig,
     /// The hybrid grid.
     pub hybrid: HybridConfig,
+    /// Table tops and shelves.
+    pub places: PlaceConfig,
     /// Rooms and doors.
     pub topology: TopologyConfig,
     /// Rectangles refined by the 3D walls.

@@ -20,9 +20,9 @@ use hybridmap_fusion::walls::{
     FusedWall, WallConfig, WallSegment, fuse_walls, wall_points, wall_segments,
 };
 use hybridmap_fusion::{
-    GridFrame, HybridConfig, HybridGrid, Place, StopCloud, hybrid_grid, places,
+    Footprint, GridFrame, HybridConfig, HybridGrid, Place, StopCloud, hybrid_grid, places,
 };
-use hybridmap_geometry::{Polygon2, Progress, Vector3};
+use hybridmap_geometry::{Progress, Vector3};
 use hybridmap_planes::{PlaneMap, PlanesConfig, PlanesError, ScanSet, pipeline};
 use hybridmap_slam::{RangeScan, SlamConfig, SlamError, SlamResult, run_slam};
 use hybridmap_topology::graph::TopologicalMap;
@@ -125,7 +125,13 @@ pub fn run(
         warnings.push("no floor found in the merged stops: the floor is taken at z = 0".into());
         0.0
     });
-    let mut places = places(&merged_planes, floor_z_m, |_| None);
+    let mut places = places(
+        &merged_planes,
+        &merged_set.points,
+        floor_z_m,
+        &cfg.places,
+        |_| None,
+    );
     let hybrid = hybrid_grid_of(
         &map_2d,
         &stops,
@@ -275,10 +281,10 @@ pub fn hybrid_grid_of(
             on_wall,
         })
         .collect();
-    let footprints: Vec<Polygon2> = places
+    let footprints: Vec<&Footprint> = places
         .iter()
         .filter(|p| p.height_m >= cfg.band_m[0] && p.height_m < cfg.band_m[1])
-        .map(|p| p.outline.clone())
+        .map(|p| &p.footprint)
         .collect();
     hybrid_grid(frame, &map_2d.cells, &clouds, &footprints, cfg)
 }

@@ -1,0 +1,158 @@
+//! Obstacles against the truth: phantom obstacles (occupied cells on open floor, far from
+//! every true object) and how much of the chairs' seats a grid has occupied.
+
+use crate::route::true_obstacles;
+use crate::truth::WorldTruth;
+use hybridmap_formats::map_server::OccupancyMap;
+use hybridmap_geometry::squared_distance_transform;
+use hybridmap_geometry::{Point2, Polygon2, Pose2};
+use serde::Serialize;
+
+/// An occupied cell is a phantom obstacle when its center lies on true open floor more than
+/// this far from every true object in the robot's band, metres.
+pub const PHANTOM_CLEARANCE_M: f64 = 0.15;
+
+/// A chair is seen when the sweeps put at least this many points on its surfaces.
+pub const SEEN_CHAIR_POINTS: usize = 20;
+
+/// Phantom obstacles and chairs of one grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct ObstacleScores {
+    /// Area of the phantom obstacles, square metres.
+    pub phantom_m2: f64,
+    /// Chairs the sweeps saw.
+    pub chairs_seen: usize,
+    /// Share of the seen chairs' seat area (cells whose center lies under a seat) the grid
+    /// has occupied, pooled over the chairs (1 when no chair was seen).
+    pub chair_seat_marked: f64,
+    /// The smallest share of one seen chair (1 when no chair was seen).
+    pub worst_chair_marked: f64,
+    /// Each seen chair.
+    pub chairs: Vec<ChairScore>,
+}
+
+/// How one seen chair was marked.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChairScore {
+    /// Its index in the world's furniture.
+    pub furniture: usize,
+    /// Points the sweeps put on it.
+    pub points: usize,
+    /// Share of its seat's cells occupied.
+    pub seat_marked: f64,
+}
+
+/// Scores the grid `map` (map frame; `world_from_map` places it in the world) against the
+/// truth `world`, `points_on` counting the sweeps' points on each surface (by id).
+pub fn obstacle_scores(
+    world: &WorldTruth,
+    points_on: &[usize],
+    world_from_map: &Pose2,
+    map: &OccupancyMap,
+) -> ObstacleScores {
+    let (w, h) = (map.width, map.height);
+    let map_from_world = world_from_map.inverse();
+    let truth = true_obstacles(world, &map_from_world, map);
+    let free: Vec<bool> = truth.map.cells.iter().map(|&c| c == 0).collect();
+    let d2 = squared_distance_transform(&free, w, h);
+    let clearance_cells = PHANTOM_CLEARANCE_M / map.resolution_m;
+    let rooms: Vec<Polygon2> = world
+        .rooms
+        .iter()
+        .map(|r| Polygon2::new(r.polygon.iter().map(|p| Point2::new(p[0], p[1])).collect()))
+        .collect();
+    let occupied = |c: usize, r: usize| map.cells[r * w + c] >= 65;
+    let world_center = |c: usize, r: usize| {
+        let (x, y) = map.cell_center(c, r);
+        world_from_map.transform_point(Point2::new(x, y))
+    };
+    let mut phantom_cells = 0usize;
+    for r in 0..h {
+        for c in 0..w {
+            let i = r * w + c;
+            if occupied(c, r)
+                && d2[i].sqrt() > clearance_cells
+                && rooms.iter().any(|room| room.contains(&world_center(c, r)))
+            {
+                phantom_cells += 1;
+            }
+        }
+    }
+
+    let mut shares = Vec::new();
+    let (mut seat_cells, mut marked_cells) = (0usize, 0usize);
+    for chair in world.furniture.iter().filter(|f| f.kind == "chair") {
+        let seen: usize = chair
+            .surfaces
+            .iter()
+            .map(|&s| points_on.get(s as usize).copied().unwrap_or(0))
+            .sum();
+        if seen < SEEN_CHAIR_POINTS {
+            continue;
+        }
+        // The seat: the chair's largest horizontal face.
+        let seat = chair
+            .surfaces
+            .iter()
+            .filter_map(|&s| world.surfaces.get(s as usize))
+            .filter(|s| s.plane.normal.z.abs() > 0.7 && s.polygon.len() >= 3)
+            .map(|s| Polygon2::new(s.polygon.iter().map(|p| Point2::new(p.x, p.y)).collect()))
+            .max_by(|a, b| a.area().total_cmp(&b.area()));
+        let Some(seat) = seat else { continue };
+        let (mut n, mut marked) = (0usize, 0usize);
+        let (cols, rows) = cell_box(map, &map_from_world, &seat);
+        for r in rows {
+            for c in cols.clone() {
+                if seat.contains(&world_center(c, r)) {
+                    n += 1;
+                    marked += usize::from(occupied(c, r));
+                }
+            }
+        }
+        if n > 0 {
+            seat_cells += n;
+            marked_cells += marked;
+            shares.push(ChairScore {
+                furniture: chair.index,
+                points: seen,
+                seat_marked: marked as f64 / n as f64,
+            });
+        }
+    }
+    ObstacleScores {
+        phantom_m2: phantom_cells as f64 * map.resolution_m * map.resolution_m,
+        chairs_seen: shares.len(),
+        chair_seat_marked: if seat_cells > 0 {
+            marked_cells as f64 / seat_cells as f64
+        } else {
+            1.0
+        },
+        worst_chair_marked: shares.iter().map(|c| c.seat_marked).fold(1.0, f64::min),
+        chairs: shares,
+    }
+}
+
+/// The ranges of columns and rows of `map` that hold the world polygon `polygon`.
+fn cell_box(
+    map: &OccupancyMap,
+    map_from_world: &Pose2,
+    polygon: &Polygon2,
+) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+    let grid_from_world = map.origin.inverse() * *map_from_world;
+    let (mut c0, mut c1, mut r0, mut r1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for v in &polygon.vertices {
+        let g = grid_from_world.transform_point(*v);
+        let (c, r) = (g.x / map.resolution_m, g.y / map.resolution_m);
+        (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(r), r1.max(r));
+    }
+    let clamp = |v: f64, n: usize| (v.max(0.0) as usize).min(n);
+    (
+        clamp(c0.floor(), map.width)..clamp(c1.ceil() + 1.0, map.width),
+        clamp(r0.floor(), map.height)..clamp(r1.ceil() + 1.0, map.height),
+    )
+}
