@@ -192,6 +192,7 @@ pub fn hybrid_grid(
     let mut seen_through = vec![false; n];
     // How many stops hit each cell (in any layer).
     let mut stops_hitting = vec![0u8; n];
+    let mut feet_moved = vec![false; n];
     for (i, &planar) in cells.iter().enumerate().take(n) {
         if evidence.iter().all(|e| e.hit[i] == 0 && !e.wall[i]) {
             continue;
@@ -223,6 +224,9 @@ pub fn hybrid_grid(
         }
         let contradicted =
             (0..layers).any(|l| hit_stops[l] > 0 && through_stops[l] >= hit_stops[l]);
+        // Something stood here at the planar scanners' height that they then saw through.
+        feet_moved[i] = planar_free
+            && planar_layer.is_some_and(|l| hit_stops[l] > 0 && through_stops[l] >= hit_stops[l]);
         let hit = hit_stops.iter().any(|&h| h > 0);
         stops_hitting[i] = evidence.iter().filter(|e| e.hit[i] != 0).count().min(255) as u8;
         if hit && contradicted {
@@ -240,10 +244,11 @@ pub fn hybrid_grid(
     hybrid.reject_blobs(
         cells,
         &seen_through,
+        &feet_moved,
         &stops_hitting,
         config.reject_blob_fraction,
     );
-    hybrid.reject_near_seen_through(cells, &seen_through, &stops_hitting, config.person_reach_m);
+    hybrid.reject_near_moved_feet(cells, &feet_moved, &stops_hitting, config.person_reach_m);
     for f in footprints {
         for i in cells_under(&frame, f) {
             hybrid.occupy(i);
@@ -294,18 +299,19 @@ impl HybridGrid {
         }
     }
 
-    /// Rejects what only one stop saw over free planar cells within `reach_m` of a cell seen
-    /// through: the body of a person whose feet the planar scans then saw through, where it
-    /// touches furniture (whose blob is then not rejected whole), restoring the planar cells.
-    fn reject_near_seen_through(
+    /// Rejects what only one stop saw over free planar cells within `reach_m` of a cell
+    /// where something stood at the planar scanners' height that they then saw through
+    /// (`feet_moved`): the body of a person who walked on, where it touches furniture (whose
+    /// blob is then not rejected whole), restoring the planar cells.
+    fn reject_near_moved_feet(
         &mut self,
         base: &[i8],
-        seen_through: &[bool],
+        feet_moved: &[bool],
         stops_hitting: &[u8],
         reach_m: f64,
     ) {
         let (w, h) = (self.frame.width, self.frame.height);
-        let not_through: Vec<bool> = seen_through.iter().map(|&t| !t).collect();
+        let not_through: Vec<bool> = feet_moved.iter().map(|&t| !t).collect();
         let d2 = squared_distance_transform(&not_through, w, h);
         let reach = reach_m / self.frame.resolution_m;
         for i in 0..w * h {
@@ -324,12 +330,13 @@ impl HybridGrid {
 
     /// Rejects, whole, each 8-connected blob of 3D evidence (added or rejected cells, not
     /// walls) of which at least `fraction` was seen through by other stops, or which only
-    /// one stop saw and some of which was seen through (a person that one stop caught, whose
-    /// feet the planar scans then saw through), restoring the planar cells `base`.
+    /// one stop saw and where something stood that the planar scans then saw through
+    /// (`feet_moved`: a person that one stop caught), restoring the planar cells `base`.
     fn reject_blobs(
         &mut self,
         base: &[i8],
         seen_through: &[bool],
+        feet_moved: &[bool],
         stops_hitting: &[u8],
         fraction: f64,
     ) {
@@ -356,7 +363,8 @@ impl HybridGrid {
             }
             let rejected = blob.iter().filter(|&&i| seen_through[i]).count();
             let seen_once = blob.iter().all(|&i| stops_hitting[i] < 2);
-            if rejected as f64 >= fraction * blob.len() as f64 || (seen_once && rejected > 0) {
+            let moved = blob.iter().any(|&i| feet_moved[i]);
+            if rejected as f64 >= fraction * blob.len() as f64 || (seen_once && moved) {
                 for &i in &blob {
                     if self.added[i] {
                         self.cells[i] = base[i];

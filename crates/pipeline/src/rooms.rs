@@ -1,14 +1,16 @@
 //! Rooms and doors of the 2D and the hybrid maps, and the glue between them and the places:
-//! the doorless rooms the robot never entered are dropped, and each place gets the room
-//! nearest to it.
+//! the doorless rooms the robot never entered are dropped, every door of the 2D map is kept
+//! in the hybrid one, and each place gets the room nearest to it.
 
 use crate::occupancy::free_space_of;
 use hybridmap_formats::map_server::{OCCUPIED, OccupancyMap};
 use hybridmap_fusion::walls::FusedWall;
 use hybridmap_fusion::{GridFrame, HybridGrid, RefineConfig, refine_rectangles};
-use hybridmap_geometry::{Point2, Pose2};
-use hybridmap_topology::graph::{TopologicalMap, TopologyConfig, retain_rooms, topological_map};
-use hybridmap_topology::room_segmentation::RoomSegmentation;
+use hybridmap_geometry::{Point2, Pose2, Segment2, Vector2};
+use hybridmap_topology::graph::{
+    Door, TopologicalMap, TopologyConfig, retain_rooms, topological_map,
+};
+use hybridmap_topology::room_segmentation::{DoorPassage, RoomSegmentation};
 
 /// The rooms and doors of the planar grid alone and of the hybrid map.
 pub struct RoomMaps {
@@ -50,9 +52,13 @@ pub fn rooms_of(
             *cell = OCCUPIED;
         }
     }
-    let (mut topology, mut segmentation) =
-        topological_map(&free_space_of(&structure), topology_cfg);
-    drop_unreached_rooms(&mut topology, &mut segmentation, frame, trajectory);
+    let (mut topology, segmentation) = topology_keeping_doors(
+        &mut structure,
+        &topology_2d,
+        frame,
+        trajectory,
+        topology_cfg,
+    );
     let hybrid_space = free_space_of(map_hybrid);
     let mut rectangles: Vec<_> = topology.rooms.iter().map(|r| r.rectangle).collect();
     let pushes = refine_rectangles(&mut rectangles, walls, &hybrid_space, refine_cfg).len();
@@ -66,6 +72,129 @@ pub fn rooms_of(
         segmentation,
         pushes,
     }
+}
+
+/// The rooms and doors of `structure` (unreached doorless rooms dropped) with every door of
+/// `topology_2d` kept: where `structure` merged a door's two rooms into one, its doorway is
+/// closed in `structure` and the rooms are found again; a door the segmentation did not
+/// find between two rooms is added.
+fn topology_keeping_doors(
+    structure: &mut OccupancyMap,
+    topology_2d: &TopologicalMap,
+    frame: &GridFrame,
+    trajectory: &[(f64, Pose2)],
+    topology_cfg: &TopologyConfig,
+) -> (TopologicalMap, RoomSegmentation) {
+    let (mut topology, mut segmentation) = topological_map(&free_space_of(structure), topology_cfg);
+    drop_unreached_rooms(&mut topology, &mut segmentation, frame, trajectory);
+    let lost = lost_doors(topology_2d, &topology, &segmentation, frame);
+    if lost.iter().any(|(_, sides)| sides.is_none()) {
+        for (door, _) in &lost {
+            let reach = topology_cfg.segmentation.door_max_width_m;
+            close_doorway(structure, frame, &door.segment, reach);
+        }
+        (topology, segmentation) = topological_map(&free_space_of(structure), topology_cfg);
+        drop_unreached_rooms(&mut topology, &mut segmentation, frame, trajectory);
+    }
+    for (door, sides) in lost_doors(topology_2d, &topology, &segmentation, frame) {
+        if let Some(rooms) = sides {
+            add_door(&mut topology, &mut segmentation, frame, door, rooms);
+        }
+    }
+    (topology, segmentation)
+}
+
+/// A door of one map and one of another are the same doorway when their middles lie this
+/// near, metres.
+const SAME_DOOR_M: f64 = 0.5;
+
+/// The doors of `topology_2d` that `topology` has no door near, each with the two rooms of
+/// `segmentation` on its two sides (`None` where both sides lie in one room, or a side in
+/// none).
+fn lost_doors(
+    topology_2d: &TopologicalMap,
+    topology: &TopologicalMap,
+    segmentation: &RoomSegmentation,
+    frame: &GridFrame,
+) -> Vec<(Door, Option<[u32; 2]>)> {
+    topology_2d
+        .doors
+        .iter()
+        .filter(|d| {
+            !topology
+                .doors
+                .iter()
+                .any(|h| (h.segment.midpoint() - d.segment.midpoint()).norm() <= SAME_DOOR_M)
+        })
+        .map(|d| {
+            let along = d.segment.direction();
+            let normal = Vector2::new(-along.y, along.x);
+            // The first labelled cell on each side, up to half a metre out.
+            let side = |sign: f64| {
+                (1..=10).find_map(|k| {
+                    let p = d.segment.midpoint() + normal * (sign * 0.05 * k as f64);
+                    let label = frame.index_of(p).map_or(0, |i| segmentation.labels[i]);
+                    (label != 0).then_some(label)
+                })
+            };
+            let sides = match (side(1.0), side(-1.0)) {
+                (Some(a), Some(b)) if a != b => Some([a.min(b), a.max(b)]),
+                _ => None,
+            };
+            (d.clone(), sides)
+        })
+        .collect()
+}
+
+/// Occupies the cells of `grid` along a doorway's line, from its middle out both ways to
+/// the first occupied cell (the jambs), if both lie within `max_reach_m`.
+fn close_doorway(grid: &mut OccupancyMap, frame: &GridFrame, segment: &Segment2, max_reach_m: f64) {
+    let along = segment.direction();
+    let step = 0.5 * frame.resolution_m;
+    let steps = (max_reach_m / step).ceil() as usize;
+    let mut line = Vec::new();
+    for sign in [1.0, -1.0] {
+        let mut jamb = false;
+        for k in 0..=steps {
+            let Some(i) = frame.index_of(segment.midpoint() + along * (sign * step * k as f64))
+            else {
+                break;
+            };
+            if grid.cells[i] == OCCUPIED {
+                jamb = true;
+                break;
+            }
+            line.push(i);
+        }
+        if !jamb {
+            return;
+        }
+    }
+    for i in line {
+        grid.cells[i] = OCCUPIED;
+    }
+}
+
+/// Adds `door` between the rooms `rooms` to the graph and the segmentation.
+fn add_door(
+    topology: &mut TopologicalMap,
+    segmentation: &mut RoomSegmentation,
+    frame: &GridFrame,
+    door: Door,
+    rooms: [u32; 2],
+) {
+    let cell = frame.index_of(door.segment.midpoint()).unwrap_or(0);
+    segmentation.doors.push(DoorPassage {
+        rooms,
+        cell,
+        segment: door.segment,
+        width_m: door.width_m,
+    });
+    topology.doors.push(Door {
+        id: topology.doors.len(),
+        rooms,
+        ..door
+    });
 }
 
 /// Drops the rooms with no door that the robot never entered: free space it could not
@@ -120,4 +249,72 @@ pub fn room_near(
         }
     }
     best.map(|(_, l)| l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hybridmap_formats::map_server::FREE;
+
+    /// Two 4 x 4 m rooms side by side (x from 0 to 8.2 m, a 0.2 m wall at x = 4), joined
+    /// by an opening `opening_m` wide in the middle of the wall, on 5 cm cells.
+    fn two_rooms(opening_m: f64) -> OccupancyMap {
+        let res = 0.05;
+        let (w, h) = (180, 100);
+        let mut cells = vec![FREE; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                let (x, y) = ((c as f64 + 0.5) * res - 0.4, (r as f64 + 0.5) * res - 0.4);
+                let outer = !(0.0..8.2).contains(&x) || !(0.0..4.0).contains(&y);
+                let wall = (4.0..4.2).contains(&x) && ((y - 2.0).abs() > opening_m / 2.0);
+                if outer || wall {
+                    cells[r * w + c] = OCCUPIED;
+                }
+            }
+        }
+        OccupancyMap {
+            width: w,
+            height: h,
+            resolution_m: res,
+            origin: Pose2::new(-0.4, -0.4, 0.0),
+            cells,
+        }
+    }
+
+    fn frame_of(map: &OccupancyMap) -> GridFrame {
+        GridFrame {
+            width: map.width,
+            height: map.height,
+            resolution_m: map.resolution_m,
+            origin: map.origin,
+        }
+    }
+
+    #[test]
+    fn a_door_of_the_2d_map_is_never_lost() {
+        let cfg = TopologyConfig::default();
+        let path = [
+            (0.0, Pose2::new(2.0, 2.0, 0.0)),
+            (1.0, Pose2::new(6.0, 2.0, 0.0)),
+        ];
+        // The 2D map has a 1 m door; the other map an opening too wide for a door.
+        let map_2d = two_rooms(1.0);
+        let frame = frame_of(&map_2d);
+        let (topology_2d, _) = topological_map(&free_space_of(&map_2d), &cfg);
+        assert_eq!((topology_2d.rooms.len(), topology_2d.doors.len()), (2, 1));
+        let mut wide = two_rooms(3.0);
+        let (merged, _) = topological_map(&free_space_of(&wide), &cfg);
+        assert_eq!(merged.rooms.len(), 1, "the wide opening joins the rooms");
+        let (topology, segmentation) =
+            topology_keeping_doors(&mut wide, &topology_2d, &frame, &path, &cfg);
+        assert_eq!((topology.rooms.len(), topology.doors.len()), (2, 1));
+        assert_eq!(segmentation.doors.len(), 1);
+        let door = &topology.doors[0];
+        assert!((door.segment.midpoint() - topology_2d.doors[0].segment.midpoint()).norm() < 0.1);
+        assert_eq!(door.rooms, [1, 2]);
+        // A map that has the door already is left as it is.
+        let mut same = two_rooms(1.0);
+        let (kept, _) = topology_keeping_doors(&mut same, &topology_2d, &frame, &path, &cfg);
+        assert_eq!(kept, topology_2d);
+    }
 }
