@@ -32,7 +32,8 @@ pub struct TrueDoor {
 pub struct FoundRoom {
     /// Its id in the map.
     pub id: u32,
-    /// Its fitted rectangle (any convex outline), map frame.
+    /// Its model, map frame: the fitted rectangle, or the outline of a room that is not a
+    /// rectangle (an L-shaped corridor).
     pub rectangle: Polygon2,
 }
 
@@ -107,7 +108,7 @@ pub fn score_topology(
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for (t, tr) in truth.iter().enumerate() {
         for (f, fr) in found.iter().enumerate() {
-            let iou = tr.polygon.iou_with_convex(&fr.rectangle);
+            let iou = polygon_iou(&tr.polygon, &fr.rectangle);
             if iou >= min_iou && iou > 0.0 {
                 pairs.push((iou, t, f));
             }
@@ -195,6 +196,59 @@ pub fn score_topology(
     }
 }
 
+/// The sampling step of [`polygon_iou`] between polygons that are not both convex, metres.
+pub const IOU_STEP_M: f64 = 0.02;
+
+/// Intersection over union of two simple polygons: exact when `b` is convex, else counted
+/// on a grid of [`IOU_STEP_M`] over their bounds.
+pub fn polygon_iou(a: &Polygon2, b: &Polygon2) -> f64 {
+    if is_convex(b) {
+        return a.iou_with_convex(b);
+    }
+    let (Some((lo_a, hi_a)), Some((lo_b, hi_b))) = (a.bounds(), b.bounds()) else {
+        return 0.0;
+    };
+    let (lo, hi) = (lo_a.inf(&lo_b), hi_a.sup(&hi_b));
+    let (nx, ny) = (
+        ((hi.x - lo.x) / IOU_STEP_M).ceil() as usize,
+        ((hi.y - lo.y) / IOU_STEP_M).ceil() as usize,
+    );
+    if nx.saturating_mul(ny) > 100_000_000 {
+        return 0.0;
+    }
+    let (mut both, mut either) = (0usize, 0usize);
+    for r in 0..ny {
+        for c in 0..nx {
+            let p = Point2::new(
+                lo.x + (c as f64 + 0.5) * IOU_STEP_M,
+                lo.y + (r as f64 + 0.5) * IOU_STEP_M,
+            );
+            let (in_a, in_b) = (a.contains(&p), b.contains(&p));
+            both += usize::from(in_a && in_b);
+            either += usize::from(in_a || in_b);
+        }
+    }
+    if either == 0 {
+        0.0
+    } else {
+        both as f64 / either as f64
+    }
+}
+
+/// Whether a polygon's turns all go one way.
+fn is_convex(polygon: &Polygon2) -> bool {
+    let v = &polygon.vertices;
+    let n = v.len();
+    let (mut left, mut right) = (false, false);
+    for i in 0..n {
+        let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
+        let cross = (b - a).perp(&(c - b));
+        left |= cross > 1e-12;
+        right |= cross < -1e-12;
+    }
+    !(left && right)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,6 +273,23 @@ mod tests {
                 rooms: [2, 1],
             }],
         )
+    }
+
+    #[test]
+    fn iou_of_an_l_is_counted_and_of_a_convex_one_exact() {
+        let l = Polygon2::new(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(4.0, 0.0),
+            Point2::new(4.0, 4.0),
+            Point2::new(2.0, 4.0),
+            Point2::new(2.0, 2.0),
+            Point2::new(0.0, 2.0),
+        ]);
+        assert!((polygon_iou(&l, &l) - 1.0).abs() < 1e-9);
+        // The L against its bounding square: 12 / 16.
+        let square = Polygon2::rectangle(0.0, 0.0, 4.0, 4.0);
+        assert!((polygon_iou(&l, &square) - 0.75).abs() < 1e-6);
+        assert!((polygon_iou(&square, &l) - 0.75).abs() < 0.01);
     }
 
     #[test]

@@ -52,13 +52,9 @@ pub fn rooms_of(
             *cell = OCCUPIED;
         }
     }
-    let (mut topology, segmentation) = topology_keeping_doors(
-        &mut structure,
-        &topology_2d,
-        frame,
-        trajectory,
-        topology_cfg,
-    );
+    let doorways = doorways_in_walls(&topology_2d, &structure, &hybrid.wall, frame);
+    let (mut topology, segmentation) =
+        topology_keeping_doors(&mut structure, &doorways, frame, trajectory, topology_cfg);
     let hybrid_space = free_space_of(map_hybrid);
     let mut rectangles: Vec<_> = topology.rooms.iter().map(|r| r.rectangle).collect();
     let pushes = refine_rectangles(&mut rectangles, walls, &hybrid_space, refine_cfg).len();
@@ -75,19 +71,19 @@ pub fn rooms_of(
 }
 
 /// The rooms and doors of `structure` (unreached doorless rooms dropped) with every door of
-/// `topology_2d` kept: where `structure` merged a door's two rooms into one, its doorway is
-/// closed in `structure` and the rooms are found again; a door the segmentation did not
-/// find between two rooms is added.
+/// `keep` kept: where `structure` merged a door's two rooms into one, its doorway is closed
+/// in `structure` and the rooms are found again; a door the segmentation did not find
+/// between two rooms is added.
 fn topology_keeping_doors(
     structure: &mut OccupancyMap,
-    topology_2d: &TopologicalMap,
+    keep: &[Door],
     frame: &GridFrame,
     trajectory: &[(f64, Pose2)],
     topology_cfg: &TopologyConfig,
 ) -> (TopologicalMap, RoomSegmentation) {
     let (mut topology, mut segmentation) = topological_map(&free_space_of(structure), topology_cfg);
     drop_unreached_rooms(&mut topology, &mut segmentation, frame, trajectory);
-    let lost = lost_doors(topology_2d, &topology, &segmentation, frame);
+    let lost = lost_doors(keep, &topology, &segmentation, frame);
     if lost.iter().any(|(_, sides)| sides.is_none()) {
         for (door, _) in &lost {
             let reach = topology_cfg.segmentation.door_max_width_m;
@@ -96,7 +92,7 @@ fn topology_keeping_doors(
         (topology, segmentation) = topological_map(&free_space_of(structure), topology_cfg);
         drop_unreached_rooms(&mut topology, &mut segmentation, frame, trajectory);
     }
-    for (door, sides) in lost_doors(topology_2d, &topology, &segmentation, frame) {
+    for (door, sides) in lost_doors(keep, &topology, &segmentation, frame) {
         if let Some(rooms) = sides {
             add_door(&mut topology, &mut segmentation, frame, door, rooms);
         }
@@ -104,22 +100,89 @@ fn topology_keeping_doors(
     (topology, segmentation)
 }
 
+/// A door's jamb is a wall when a wall cell lies this near its segment's end, metres.
+const JAMB_M: f64 = 0.15;
+
+/// A doorway is a gap in a wall: beyond each end of its segment the wall goes on along it,
+/// not free (most of it occupied) for at least this long, metres. A cut across a corridor, from one wall to the
+/// one facing it, is no doorway: beyond its ends lie the walls' thickness and the rooms
+/// behind them.
+const WALL_BEYOND_JAMB_M: f64 = 0.25;
+
+/// The doors of `topology` (found on `map`) that are gaps in walls: both jambs near `wall`
+/// cells, and the wall going on in line beyond both in `map`. A passage between two pieces
+/// of furniture, or across a corridor, that the planar grid took for a door is none.
+fn doorways_in_walls(
+    topology: &TopologicalMap,
+    map: &OccupancyMap,
+    wall: &[bool],
+    frame: &GridFrame,
+) -> Vec<Door> {
+    let reach = (JAMB_M / frame.resolution_m).ceil() as i64;
+    let near_wall = |p: Point2| {
+        let (c, r) = frame.to_grid(p);
+        let (c, r) = (c.floor() as i64, r.floor() as i64);
+        (-reach..=reach).any(|dr| {
+            (-reach..=reach).any(|dc| {
+                let (x, y) = (c + dc, r + dr);
+                x >= 0
+                    && y >= 0
+                    && (x as usize) < frame.width
+                    && (y as usize) < frame.height
+                    && wall[y as usize * frame.width + x as usize]
+            })
+        })
+    };
+    let in_line = |end: Point2, outwards: Vector2| {
+        let step = 0.5 * frame.resolution_m;
+        let steps = (WALL_BEYOND_JAMB_M / step).ceil() as usize;
+        let across = Vector2::new(-outwards.y, outwards.x) * frame.resolution_m;
+        // From a cell beyond the end (the end is a blocked cell's center, to rounding), on
+        // the line or a cell beside it (a segment between two blocked cells may slant):
+        // nothing free, and most of it occupied (a thin wall's middle may be unknown).
+        let cells: Vec<Option<i8>> = (2..=steps + 2)
+            .map(|k| {
+                let p = end + outwards * (step * k as f64);
+                [p, p + across, p - across]
+                    .into_iter()
+                    .filter_map(|q| frame.index_of(q).map(|i| map.cells[i]))
+                    .max_by_key(|&v| (v == OCCUPIED, !(0..20).contains(&v)))
+            })
+            .collect();
+        let occupied = cells.iter().filter(|c| **c == Some(OCCUPIED)).count();
+        cells
+            .iter()
+            .all(|c| c.is_some_and(|v| !(0..20).contains(&v)))
+            && 2 * occupied >= cells.len()
+    };
+    topology
+        .doors
+        .iter()
+        .filter(|d| {
+            let along = d.segment.direction();
+            near_wall(d.segment.a)
+                && near_wall(d.segment.b)
+                && in_line(d.segment.a, -along)
+                && in_line(d.segment.b, along)
+        })
+        .cloned()
+        .collect()
+}
+
 /// A door of one map and one of another are the same doorway when their middles lie this
 /// near, metres.
 const SAME_DOOR_M: f64 = 0.5;
 
-/// The doors of `topology_2d` that `topology` has no door near, each with the two rooms of
+/// The doors of `keep` that `topology` has no door near, each with the two rooms of
 /// `segmentation` on its two sides (`None` where both sides lie in one room, or a side in
 /// none).
 fn lost_doors(
-    topology_2d: &TopologicalMap,
+    keep: &[Door],
     topology: &TopologicalMap,
     segmentation: &RoomSegmentation,
     frame: &GridFrame,
 ) -> Vec<(Door, Option<[u32; 2]>)> {
-    topology_2d
-        .doors
-        .iter()
+    keep.iter()
         .filter(|d| {
             !topology
                 .doors
@@ -302,11 +365,15 @@ mod tests {
         let frame = frame_of(&map_2d);
         let (topology_2d, _) = topological_map(&free_space_of(&map_2d), &cfg);
         assert_eq!((topology_2d.rooms.len(), topology_2d.doors.len()), (2, 1));
+        // The 3D wall cells stand where the 2D map has its walls.
+        let wall: Vec<bool> = map_2d.cells.iter().map(|&c| c == OCCUPIED).collect();
+        let doorways = doorways_in_walls(&topology_2d, &map_2d, &wall, &frame);
+        assert_eq!(doorways.len(), 1);
         let mut wide = two_rooms(3.0);
         let (merged, _) = topological_map(&free_space_of(&wide), &cfg);
         assert_eq!(merged.rooms.len(), 1, "the wide opening joins the rooms");
         let (topology, segmentation) =
-            topology_keeping_doors(&mut wide, &topology_2d, &frame, &path, &cfg);
+            topology_keeping_doors(&mut wide, &doorways, &frame, &path, &cfg);
         assert_eq!((topology.rooms.len(), topology.doors.len()), (2, 1));
         assert_eq!(segmentation.doors.len(), 1);
         let door = &topology.doors[0];
@@ -314,7 +381,45 @@ mod tests {
         assert_eq!(door.rooms, [1, 2]);
         // A map that has the door already is left as it is.
         let mut same = two_rooms(1.0);
-        let (kept, _) = topology_keeping_doors(&mut same, &topology_2d, &frame, &path, &cfg);
+        let (kept, _) = topology_keeping_doors(&mut same, &doorways, &frame, &path, &cfg);
         assert_eq!(kept, topology_2d);
+        // Jambs that are no 3D walls make no doorway to keep.
+        let no_walls = vec![false; wall.len()];
+        assert!(doorways_in_walls(&topology_2d, &map_2d, &no_walls, &frame).is_empty());
+    }
+
+    #[test]
+    fn a_cut_across_a_corridor_is_no_doorway() {
+        // A corridor 1.8 m wide (y from 0 to 1.8) between two 0.12 m walls, rooms behind;
+        // a "door" across it from wall to wall.
+        let res = 0.05;
+        let (w, h) = (120, 100);
+        let mut cells = vec![FREE; w * h];
+        for r in 0..h {
+            let y = (r as f64 + 0.5) * res - 1.0;
+            if (-0.12..0.0).contains(&y) || (1.8..1.92).contains(&y) {
+                cells[r * w..(r + 1) * w].fill(OCCUPIED);
+            }
+        }
+        let map = OccupancyMap {
+            width: w,
+            height: h,
+            resolution_m: res,
+            origin: Pose2::new(0.0, -1.0, 0.0),
+            cells,
+        };
+        let frame = frame_of(&map);
+        let wall: Vec<bool> = map.cells.iter().map(|&c| c == OCCUPIED).collect();
+        let across = Door {
+            id: 0,
+            rooms: [1, 2],
+            segment: Segment2::new(Point2::new(3.0, -0.025), Point2::new(3.0, 1.825)),
+            width_m: 1.8,
+        };
+        let topology = TopologicalMap {
+            rooms: Vec::new(),
+            doors: vec![across],
+        };
+        assert!(doorways_in_walls(&topology, &map, &wall, &frame).is_empty());
     }
 }

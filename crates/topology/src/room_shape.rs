@@ -2,7 +2,7 @@
 //! otherwise.
 
 use crate::free_space::FreeSpace;
-use hybridmap_geometry::{Point2, Polygon2, Vector2, convex_hull};
+use hybridmap_geometry::{Point2, Polygon2, Vector2, convex_hull, squared_distance_transform};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -85,6 +85,11 @@ pub struct ShapeConfig {
     /// A room is rectangular when its outline covers at least this fraction of its
     /// rectangle.
     pub min_rectangularity: f64,
+    /// A room whose outline covers less than `min_rectangularity` of its rectangle is still
+    /// rectangular when no disc of this radius fits in the part of the rectangle outside
+    /// its outline: that part is furniture along its walls, not a part of the building (the
+    /// missing leg of an L), metres.
+    pub min_notch_radius_m: f64,
     /// Douglas-Peucker tolerance of the outline polygon, in cells.
     pub outline_tolerance_cells: f64,
     /// A side of the rectangle lies at the outermost line of cells across it that holds
@@ -97,6 +102,7 @@ impl Default for ShapeConfig {
     fn default() -> Self {
         ShapeConfig {
             min_rectangularity: 0.85,
+            min_notch_radius_m: 0.75,
             outline_tolerance_cells: 1.5,
             min_side_fill: 0.3,
         }
@@ -229,15 +235,51 @@ fn room_shape(space: &FreeSpace, id: u32, runs: &[Run], config: &ShapeConfig) ->
     } else {
         0.0
     };
+    // A room whose outline fills its rectangle poorly is still rectangular when what its
+    // rectangle holds besides the room is narrow (furniture along its walls); an L, whose
+    // rectangle holds a part of the building, is not.
+    let is_rectangular = rectangularity >= config.min_rectangularity
+        || widest_notch_m(&least_area.polygon(), &outline, res) < config.min_notch_radius_m;
     Some(RoomShape {
         id,
         outline,
         rectangle,
         rectangularity,
-        is_rectangular: rectangularity >= config.min_rectangularity,
+        is_rectangular,
         area_m2: k * res * res,
         centroid,
     })
+}
+
+/// The radius of the widest disc that fits in the part of `rectangle` outside `outline`,
+/// metres, on cells of `cell_m`.
+fn widest_notch_m(rectangle: &Polygon2, outline: &Polygon2, cell_m: f64) -> f64 {
+    let Some((lo, hi)) = rectangle.bounds() else {
+        return 0.0;
+    };
+    // One cell of margin, outside the rectangle: the notch's edge there is the rectangle's.
+    let (w, h) = (
+        ((hi.x - lo.x) / cell_m).ceil() as usize + 2,
+        ((hi.y - lo.y) / cell_m).ceil() as usize + 2,
+    );
+    if w.saturating_mul(h) > 20_000_000 {
+        return 0.0;
+    }
+    let notch: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let p = Point2::new(
+                lo.x + ((i % w) as f64 - 0.5) * cell_m,
+                lo.y + ((i / w) as f64 - 0.5) * cell_m,
+            );
+            rectangle.contains(&p) && !outline.contains(&p)
+        })
+        .collect();
+    squared_distance_transform(&notch, w, h)
+        .into_iter()
+        .zip(&notch)
+        .filter(|(_, n)| **n)
+        .map(|(d2, _)| d2.sqrt() * cell_m)
+        .fold(0.0, f64::max)
 }
 
 /// `rectangle` (around the cells of `runs`) with each side moved in to the outermost line
@@ -507,7 +549,12 @@ mod tests {
             origin: Pose2::IDENTITY,
             free: labels.iter().map(|&l| l != 0).collect(),
         };
-        let shapes = room_shapes(&space, &labels, &ShapeConfig::default());
+        // At this scale (0.1 m cells) the L's missing corner is 0.7 x 0.4 m.
+        let config = ShapeConfig {
+            min_notch_radius_m: 0.15,
+            ..ShapeConfig::default()
+        };
+        let shapes = room_shapes(&space, &labels, &config);
         assert_eq!(shapes.len(), 2);
         let (a, b) = (&shapes[0], &shapes[1]);
         assert!(a.is_rectangular && (a.rectangularity - 1.0).abs() < 1e-9);
@@ -519,6 +566,38 @@ mod tests {
         assert!((b.outline.area() - 0.32).abs() < 1e-9);
         assert_eq!(b.outline.vertices.len(), 6);
         assert!((b.rectangle.area() - 0.6).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_room_with_furniture_along_its_walls_is_still_a_rectangle() {
+        // A 6 x 4 m room of 0.05 m cells, a sideboard 0.45 m deep against the north wall
+        // (1.6 m long) and a shelf 0.35 m deep against the west wall: notches in the outline.
+        let res = 0.05;
+        let (w, h) = (120, 80);
+        let mut labels = vec![0u32; w * h];
+        for r in 0..h {
+            for c in 0..w {
+                let (x, y) = ((c as f64 + 0.5) * res, (r as f64 + 0.5) * res);
+                let sideboard = (1.0..2.6).contains(&x) && y > 4.0 - 0.45;
+                let shelf = x < 0.35 && (1.0..3.0).contains(&y);
+                if !sideboard && !shelf {
+                    labels[r * w + c] = 1;
+                }
+            }
+        }
+        let space = FreeSpace {
+            width: w,
+            height: h,
+            resolution_m: res,
+            origin: Pose2::IDENTITY,
+            free: labels.iter().map(|&l| l != 0).collect(),
+        };
+        let strict = ShapeConfig {
+            min_rectangularity: 0.99,
+            ..ShapeConfig::default()
+        };
+        let shapes = room_shapes(&space, &labels, &strict);
+        assert!(shapes[0].rectangularity < 0.99 && shapes[0].is_rectangular);
     }
 
     #[test]
@@ -540,7 +619,12 @@ mod tests {
             origin: Pose2::new(1.0, 2.0, 0.0),
             free: labels.iter().map(|&l| l != 0).collect(),
         };
-        let shapes = room_shapes(&space, &labels, &ShapeConfig::default());
+        // At this scale (0.1 m cells) the notch is 0.4 x 0.4 m.
+        let config = ShapeConfig {
+            min_notch_radius_m: 0.15,
+            ..ShapeConfig::default()
+        };
+        let shapes = room_shapes(&space, &labels, &config);
         assert_eq!(shapes.len(), 2);
         let u = &shapes[0];
         // 30 + 2 * 3 * 4 = 54 cells; the outline has the notch: 8 corners.
