@@ -6,6 +6,7 @@ use crate::truth::WorldTruth;
 use hybridmap_formats::map_server::OccupancyMap;
 use hybridmap_geometry::squared_distance_transform;
 use hybridmap_geometry::{Point2, Polygon2, Pose2};
+use hybridmap_topology::components::label_components;
 use serde::Serialize;
 
 /// An occupied cell is a phantom obstacle when its center lies on true open floor more than
@@ -20,6 +21,9 @@ pub const SEEN_CHAIR_POINTS: usize = 20;
 pub struct ObstacleScores {
     /// Area of the phantom obstacles, square metres.
     pub phantom_m2: f64,
+    /// Each 4-connected patch of phantom cells: its center (world frame) and area, largest
+    /// first.
+    pub phantoms: Vec<Phantom>,
     /// Chairs the sweeps saw.
     pub chairs_seen: usize,
     /// Share of the seen chairs' seat area (cells whose center lies under a seat) the grid
@@ -29,6 +33,15 @@ pub struct ObstacleScores {
     pub worst_chair_marked: f64,
     /// Each seen chair.
     pub chairs: Vec<ChairScore>,
+}
+
+/// A patch of phantom obstacle.
+#[derive(Debug, Clone, Serialize)]
+pub struct Phantom {
+    /// Its center, world frame, metres.
+    pub center: [f64; 2],
+    /// Its area, square metres.
+    pub area_m2: f64,
 }
 
 /// How one seen chair was marked.
@@ -66,18 +79,34 @@ pub fn obstacle_scores(
         let (x, y) = map.cell_center(c, r);
         world_from_map.transform_point(Point2::new(x, y))
     };
-    let mut phantom_cells = 0usize;
+    let mut phantom = vec![false; w * h];
     for r in 0..h {
         for c in 0..w {
             let i = r * w + c;
-            if occupied(c, r)
+            phantom[i] = occupied(c, r)
                 && d2[i].sqrt() > clearance_cells
-                && rooms.iter().any(|room| room.contains(&world_center(c, r)))
-            {
-                phantom_cells += 1;
-            }
+                && rooms.iter().any(|room| room.contains(&world_center(c, r)));
         }
     }
+    let phantom_cells = phantom.iter().filter(|&&p| p).count();
+    let cell_m2 = map.resolution_m * map.resolution_m;
+    let (labels, count) = label_components(&phantom, w, h, 1);
+    let mut patches = vec![(0usize, 0.0f64, 0.0f64); count];
+    for (i, &l) in labels.iter().enumerate() {
+        if l > 0 {
+            let p = world_center(i % w, i / w);
+            let patch = &mut patches[l as usize - 1];
+            *patch = (patch.0 + 1, patch.1 + p.x, patch.2 + p.y);
+        }
+    }
+    let mut phantoms: Vec<Phantom> = patches
+        .into_iter()
+        .map(|(n, x, y)| Phantom {
+            center: [x / n as f64, y / n as f64],
+            area_m2: n as f64 * cell_m2,
+        })
+        .collect();
+    phantoms.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
 
     let mut shares = Vec::new();
     let (mut seat_cells, mut marked_cells) = (0usize, 0usize);
@@ -120,7 +149,8 @@ pub fn obstacle_scores(
         }
     }
     ObstacleScores {
-        phantom_m2: phantom_cells as f64 * map.resolution_m * map.resolution_m,
+        phantom_m2: phantom_cells as f64 * cell_m2,
+        phantoms,
         chairs_seen: shares.len(),
         chair_seat_marked: if seat_cells > 0 {
             marked_cells as f64 / seat_cells as f64

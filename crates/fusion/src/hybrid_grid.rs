@@ -102,6 +102,13 @@ pub struct HybridConfig {
     /// are closed, metres: narrower than a robot, they are no passage, and what the only
     /// stop that saw a chair could not see of its seat behind its back lies in one.
     pub closing_m: f64,
+    /// A 3D obstacle reaches this far into the space at its heights that no stop's point or
+    /// ray reached (see `extend_into_unseen`), metres.
+    pub unseen_reach_m: f64,
+    /// Only obstacles up to this area seen from above reach into the unseen (a chair, a
+    /// box: what hides a part of a small thing from every stop is the thing itself; the
+    /// hidden sides of large pieces are left as seen, their tops come as footprints), m².
+    pub max_unseen_object_m2: f64,
     /// Free pockets smaller than this that the 3D obstacles cut off (the knee space under
     /// a desk) are closed, square metres.
     pub max_pocket_m2: f64,
@@ -128,6 +135,8 @@ impl Default for HybridConfig {
             ray_stride: 3,
             wall_top_m: 1.8,
             closing_m: 0.15,
+            unseen_reach_m: 0.1,
+            max_unseen_object_m2: 0.5,
             max_pocket_m2: 1.0,
             planar_scan_height_m: 0.1,
             reject_blob_fraction: 0.3,
@@ -250,6 +259,23 @@ pub fn hybrid_grid(
             hybrid.occupy(i);
         }
     }
+    // Each cell's layers that some stop hit, and that some stop's points or rays reached.
+    let (hit_layers, seen_layers): (Vec<u32>, Vec<u32>) = (0..n)
+        .map(|i| {
+            evidence
+                .iter()
+                .fold((0, 0), |(h, s), e| (h | e.hit[i], s | e.reached[i]))
+        })
+        .unzip();
+    let above_planar = planar_layer.map_or(0, |l| l + 1);
+    hybrid.extend_into_unseen(
+        cells,
+        &hit_layers,
+        &seen_layers,
+        above_planar,
+        config.unseen_reach_m,
+        config.max_unseen_object_m2,
+    );
     hybrid.close_gaps(config.closing_m);
     hybrid.close_pockets(config.max_pocket_m2);
     hybrid
@@ -267,11 +293,75 @@ impl HybridGrid {
         self.rejected[i] = false;
     }
 
+    /// Extends each small 3D obstacle standing on the planar grid's `base` obstacles (up to
+    /// `max_object_m2` seen from above), layer by layer from `lowest` up, by up to
+    /// `radius_m` into the planar-free cells whose same layer no stop's point or ray
+    /// reached: unseen is not free, and the part of a chair seat its back hid from the only
+    /// stop that saw it lies there. Every cell it occupies lies within `radius_m` of an
+    /// obstacle; unknown cells stay unknown.
+    fn extend_into_unseen(
+        &mut self,
+        base: &[i8],
+        hit_layers: &[u32],
+        seen_layers: &[u32],
+        lowest: usize,
+        radius_m: f64,
+        max_object_m2: f64,
+    ) {
+        let (w, h) = (self.frame.width as i64, self.frame.height as i64);
+        let r = (radius_m / self.frame.resolution_m).floor() as i64;
+        let max_object_cells =
+            (max_object_m2 / (self.frame.resolution_m * self.frame.resolution_m)) as usize;
+        let offsets: Vec<(i64, i64)> = (-r..=r)
+            .flat_map(|dr| (-r..=r).map(move |dc| (dc, dr)))
+            .filter(|&(dc, dr)| dc * dc + dr * dr <= r * r && (dc, dr) != (0, 0))
+            .collect();
+        let above = u32::MAX.checked_shl(lowest as u32).unwrap_or(0);
+        // Small things only: 8-connected blobs of added cells (walls apart: their far side
+        // is another room) up to `max_object_m2`.
+        let source: Vec<bool> = (0..self.cells.len())
+            .map(|i| self.added[i] && !self.wall[i])
+            .collect();
+        let (fw, fh) = (self.frame.width, self.frame.height);
+        // ... that stand on the floor: a cell of the blob is, or touches, one the planar
+        // scanners found occupied (a chair's legs, a box's base; stray points float).
+        let standing: Vec<bool> = (0..self.cells.len())
+            .map(|i| {
+                let mut on = base[i] == OCCUPIED;
+                for_each_neighbour8(i % fw, i / fw, fw, fh, |j| on |= base[j] == OCCUPIED);
+                on
+            })
+            .collect();
+        let small = blobs_up_to(&source, &standing, fw, fh, max_object_cells);
+        let mut extended = Vec::new();
+        for i in 0..self.cells.len() {
+            let layers = hit_layers[i] & above;
+            if !small[i] || layers == 0 {
+                continue;
+            }
+            let (c, row) = ((i as i64) % w, (i as i64) / w);
+            for &(dc, dr) in &offsets {
+                let (x, y) = (c + dc, row + dr);
+                if x < 0 || y < 0 || x >= w || y >= h {
+                    continue;
+                }
+                let j = (y * w + x) as usize;
+                if is_free(self.cells[j]) && layers & !seen_layers[j] != 0 {
+                    extended.push(j);
+                }
+            }
+        }
+        for j in extended {
+            self.occupy(j);
+        }
+    }
+
     /// Occupies the gaps narrower than twice `radius_m` between occupied cells, where 3D
     /// evidence took part (the morphological closing of the occupied cells by a disc, kept
     /// where it touches an added cell's neighbourhood): the part of a chair seat its back
-    /// hid from the only stop that saw it, the strip between a table and the wall. Every
-    /// cell it occupies lies within `radius_m` of an occupied one.
+    /// hid from the only stop that saw it, the strip between a table and the wall. It
+    /// occupies free cells only (unknown ones stay unknown), each within `radius_m` of an
+    /// occupied one.
     fn close_gaps(&mut self, radius_m: f64) {
         let (w, h) = (self.frame.width, self.frame.height);
         let r = radius_m / self.frame.resolution_m;
@@ -289,7 +379,7 @@ impl HybridGrid {
         let near_added = squared_distance_transform(&not_added, w, h);
         let closed = squared_distance_transform(&dilated, w, h);
         for i in 0..w * h {
-            if closed[i] > r2 && self.cells[i] != OCCUPIED && near_added[i] <= 4.0 * r2 {
+            if closed[i] > r2 && is_free(self.cells[i]) && near_added[i] <= 4.0 * r2 {
                 self.occupy(i);
             }
         }
@@ -397,6 +487,43 @@ impl HybridGrid {
             }
         }
     }
+}
+
+/// Per cell: whether it lies in an 8-connected blob of `inside` cells of at most
+/// `max_cells` cells with a cell where `anchored` holds.
+fn blobs_up_to(
+    inside: &[bool],
+    anchored: &[bool],
+    w: usize,
+    h: usize,
+    max_cells: usize,
+) -> Vec<bool> {
+    let mut out = vec![false; w * h];
+    let mut seen = vec![false; w * h];
+    let (mut stack, mut blob) = (Vec::new(), Vec::new());
+    for start in 0..w * h {
+        if seen[start] || !inside[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        blob.clear();
+        while let Some(i) = stack.pop() {
+            blob.push(i);
+            for_each_neighbour8(i % w, i / w, w, h, |j| {
+                if inside[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            });
+        }
+        if blob.len() <= max_cells && blob.iter().any(|&i| anchored[i]) {
+            for &i in &blob {
+                out[i] = true;
+            }
+        }
+    }
+    out
 }
 
 /// Whether a ROS occupancy value is free (below map_server's free threshold, 0.196).

@@ -10,6 +10,8 @@ pub(super) struct StopEvidence {
     pub(super) hit: Vec<u32>,
     /// Bit `l` set: the stop saw through the cell's layer `l`.
     pub(super) through: Vec<u32>,
+    /// Bit `l` set: a point or a traced ray of the stop reached the cell's layer `l`.
+    pub(super) reached: Vec<u32>,
     /// The stop's wall points mark the cell.
     pub(super) wall: Vec<bool>,
 }
@@ -103,10 +105,14 @@ pub(super) fn stop_evidence(
     }
     let mut hit = vec![0u32; n];
     let mut through = vec![0u32; n];
+    let mut reached = vec![0u32; n];
     let (w, h_rows) = (frame.width, frame.height);
     for i in 0..n {
         for l in 0..layers {
             let (h, p) = (hits[i * layers + l], passes[i * layers + l]);
+            if h > 0 || p > 0 {
+                reached[i] |= 1 << l;
+            }
             if h > 0 && neighbourhood_hits(&hits, i, l, layers, w, h_rows) >= config.min_hits {
                 hit[i] |= 1 << l;
             } else if h == 0 && u32::from(p) >= config.min_passes {
@@ -117,6 +123,7 @@ pub(super) fn stop_evidence(
     StopEvidence {
         hit,
         through,
+        reached,
         wall: wall_points
             .iter()
             .map(|&c| u32::from(c) >= config.min_hits)
