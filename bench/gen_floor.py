@@ -74,6 +74,11 @@ def row_of_rooms(f, prefix, along_x, fixed0, fixed1, start, widths, door_line, c
             d = f.rng.uniform(lo + dw / 2, hi - dw / 2)
             x, y = (d, door_line) if along_x else (door_line, d)
             f.doors.append((x, y, dw, "door"))
+        elif k > 0:
+            # Too little of it on the corridor: a door into its neighbour instead.
+            mid = (fixed0 + fixed1) / 2
+            x, y = (a0, mid) if along_x else (mid, a0)
+            f.doors.append((x, y, dw, "door"))
         out.append(rect)
         # An opening to the next room on this side.
         if k + 1 < len(widths) and f.rng.random() < 0.3 and abs(fixed1 - fixed0) > 3.5:
@@ -243,6 +248,43 @@ def furnish(f, rect, keep_out):
         free_standing("chair", margin=0.7)
     if rng.random() < 0.4:
         free_standing("box", margin=0.7)
+    # The robot (0.3 m radius, 0.1 m to spare) must reach all of the room from its doors:
+    # drop the last pieces until it does.
+    first = len(f.pieces) - len(placed)
+    while placed and not reachable(rect, placed, keep_out):
+        placed.pop()
+        f.pieces.pop()
+    assert len(f.pieces) >= first
+
+
+def reachable(rect, placed, doors, clearance=0.4, cell=0.1):
+    """Whether the free space of the room `rect`, its walls and `placed` boxes grown by
+    `clearance`, is one connected piece that reaches a door."""
+    x0, y0, x1, y1 = rect
+    nx, ny = int((x1 - x0) / cell), int((y1 - y0) / cell)
+    inner = WALL / 2 + clearance
+
+    def free(i, j):
+        x, y = x0 + (i + 0.5) * cell, y0 + (j + 0.5) * cell
+        # Doorways pierce the walls.
+        near_door = any(abs(x - dx) < 0.5 and abs(y - dy) < 0.5 for dx, dy in doors)
+        if not near_door and (x < x0 + inner or x > x1 - inner or y < y0 + inner or y > y1 - inner):
+            return False
+        return all(abs(x - bx) >= hx + clearance or abs(y - by) >= hy + clearance
+                   for bx, by, hx, hy, _ in placed)
+
+    cells = {(i, j) for i in range(nx) for j in range(ny) if free(i, j)}
+    if not cells:
+        return False
+    start = next(iter(cells))
+    seen, stack = {start}, [start]
+    while stack:
+        i, j = stack.pop()
+        for n in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+            if n in cells and n not in seen:
+                seen.add(n)
+                stack.append(n)
+    return len(seen) == len(cells)
 
 
 def main():
