@@ -109,7 +109,7 @@ def fig(label, get, worst, fmt="%.3f"):
         v = [get(r["e"], kind) for r in rows]
         w = worst(v)
         at = rows[v.index(w)]["name"]
-        print("  %-34s %-6s worst " % (label, kind) + fmt % w + " (%s), mean " % at + fmt % (sum(v) / len(v)))
+        print("  %-34s %-6s worst " % (label, kind) + fmt % w + " (%s), mean " % at + "%.3f" % (sum(v) / len(v)))
 topo = lambda e, k: e["topology_2d" if k == "2D" else "topology"]
 fig("rooms found share", lambda e, k: topo(e, k)["rooms_found"] / len(topo(e, k)["rooms"]), min)
 fig("extra rooms", lambda e, k: topo(e, k)["extra_rooms"], max, "%d")
