@@ -427,38 +427,24 @@ impl HybridGrid {
         fraction: f64,
     ) {
         let (w, h) = (self.frame.width, self.frame.height);
-        let in_blob = |g: &HybridGrid, i: usize| (g.added[i] || g.rejected[i]) && !g.wall[i];
-        let mut seen = vec![false; w * h];
-        let mut blob = Vec::new();
-        let mut stack = Vec::new();
-        for start in 0..w * h {
-            if seen[start] || !in_blob(self, start) {
-                continue;
-            }
-            blob.clear();
-            seen[start] = true;
-            stack.push(start);
-            while let Some(i) = stack.pop() {
-                blob.push(i);
-                for_each_neighbour8(i % w, i / w, w, h, |j| {
-                    if !seen[j] && in_blob(self, j) {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
-                });
-            }
+        let inside: Vec<bool> = (0..w * h)
+            .map(|i| (self.added[i] || self.rejected[i]) && !self.wall[i])
+            .collect();
+        let mut reject = Vec::new();
+        for_each_blob8(&inside, w, h, |blob| {
             let rejected = blob.iter().filter(|&&i| seen_through[i]).count();
             let seen_once = blob.iter().all(|&i| stops_hitting[i] < 2);
             let moved = blob.iter().any(|&i| feet_moved[i]);
             if rejected as f64 >= fraction * blob.len() as f64 || (seen_once && moved) {
-                for &i in &blob {
-                    if self.added[i] {
-                        self.cells[i] = base[i];
-                        self.added[i] = false;
-                    }
-                    self.rejected[i] = true;
-                }
+                reject.extend_from_slice(blob);
             }
+        });
+        for i in reject {
+            if self.added[i] {
+                self.cells[i] = base[i];
+                self.added[i] = false;
+            }
+            self.rejected[i] = true;
         }
     }
 
@@ -489,16 +475,9 @@ impl HybridGrid {
     }
 }
 
-/// Per cell: whether it lies in an 8-connected blob of `inside` cells of at most
-/// `max_cells` cells with a cell where `anchored` holds.
-fn blobs_up_to(
-    inside: &[bool],
-    anchored: &[bool],
-    w: usize,
-    h: usize,
-    max_cells: usize,
-) -> Vec<bool> {
-    let mut out = vec![false; w * h];
+/// Calls `visit` with the cells of each 8-connected blob of `inside` cells, in scan order
+/// of their first cells.
+fn for_each_blob8(inside: &[bool], w: usize, h: usize, mut visit: impl FnMut(&[usize])) {
     let mut seen = vec![false; w * h];
     let (mut stack, mut blob) = (Vec::new(), Vec::new());
     for start in 0..w * h {
@@ -517,12 +496,27 @@ fn blobs_up_to(
                 }
             });
         }
+        visit(&blob);
+    }
+}
+
+/// Per cell: whether it lies in an 8-connected blob of `inside` cells of at most
+/// `max_cells` cells with a cell where `anchored` holds.
+fn blobs_up_to(
+    inside: &[bool],
+    anchored: &[bool],
+    w: usize,
+    h: usize,
+    max_cells: usize,
+) -> Vec<bool> {
+    let mut out = vec![false; w * h];
+    for_each_blob8(inside, w, h, |blob| {
         if blob.len() <= max_cells && blob.iter().any(|&i| anchored[i]) {
-            for &i in &blob {
+            for &i in blob {
                 out[i] = true;
             }
         }
-    }
+    });
     out
 }
 
