@@ -120,8 +120,9 @@ pub struct HybridConfig {
     /// A connected blob of 3D evidence of which at least this part was seen through is
     /// rejected whole: a person's shoulders go with the legs the planar scans saw through.
     pub reject_blob_fraction: f64,
-    /// What one stop alone saw over free planar cells this near a cell seen through is
-    /// rejected (a person's body around their feet), metres.
+    /// What one stop alone saw over free planar cells this near a cell where something
+    /// stood at the planar scanners' height that they then saw through is rejected (a
+    /// person's body around their feet), metres.
     pub person_reach_m: f64,
 }
 
