@@ -11,11 +11,9 @@
 //! planar grid is free. The table tops and shelves the planes found come in as footprints:
 //! the cells their own points cover.
 
-mod blobs;
 mod evidence;
 
 use crate::places::Footprint;
-use blobs::{blobs_up_to, for_each_blob8, on_planar_obstacles};
 use evidence::{StopEvidence, stop_evidence};
 use hybridmap_geometry::{Point2, Point3, Pose2, squared_distance_transform};
 use hybridmap_topology::components::label_components;
@@ -326,9 +324,15 @@ impl HybridGrid {
             .map(|i| self.added[i] && !self.wall[i])
             .collect();
         let (fw, fh) = (self.frame.width, self.frame.height);
-        // ... that stand on the floor (a chair on its legs, a box on its base; stray
-        // points float).
-        let standing = on_planar_obstacles(&self.frame, base);
+        // ... that stand on the floor: a cell of the blob is, or touches, one the planar
+        // scanners found occupied (a chair's legs, a box's base; stray points float).
+        let standing: Vec<bool> = (0..self.cells.len())
+            .map(|i| {
+                let mut on = base[i] == OCCUPIED;
+                for_each_neighbour8(i % fw, i / fw, fw, fh, |j| on |= base[j] == OCCUPIED);
+                on
+            })
+            .collect();
         let small = blobs_up_to(&source, &standing, fw, fh, max_object_cells);
         let mut extended = Vec::new();
         for i in 0..self.cells.len() {
@@ -414,9 +418,7 @@ impl HybridGrid {
     /// Rejects, whole, each 8-connected blob of 3D evidence (added or rejected cells, not
     /// walls) of which at least `fraction` was seen through by other stops, or which only
     /// one stop saw and where something stood that the planar scans then saw through
-    /// (`feet_moved`: a person that one stop caught) or that lies over floor the planar
-    /// scanners saw free and stands on nothing they saw occupied (a person who walked on; a
-    /// chair stands on its legs), restoring the planar cells `base`.
+    /// (`feet_moved`: a person that one stop caught), restoring the planar cells `base`.
     fn reject_blobs(
         &mut self,
         base: &[i8],
@@ -429,16 +431,12 @@ impl HybridGrid {
         let inside: Vec<bool> = (0..w * h)
             .map(|i| (self.added[i] || self.rejected[i]) && !self.wall[i])
             .collect();
-        let standing = on_planar_obstacles(&self.frame, base);
         let mut reject = Vec::new();
         for_each_blob8(&inside, w, h, |blob| {
             let rejected = blob.iter().filter(|&&i| seen_through[i]).count();
             let seen_once = blob.iter().all(|&i| stops_hitting[i] < 2);
             let moved = blob.iter().any(|&i| feet_moved[i]);
-            // Over floor the planar scanners saw free, and on nothing they saw occupied.
-            let floats =
-                blob.iter().any(|&i| is_free(base[i])) && !blob.iter().any(|&i| standing[i]);
-            if rejected as f64 >= fraction * blob.len() as f64 || (seen_once && (moved || floats)) {
+            if rejected as f64 >= fraction * blob.len() as f64 || (seen_once && moved) {
                 reject.extend_from_slice(blob);
             }
         });
@@ -476,6 +474,51 @@ impl HybridGrid {
             }
         }
     }
+}
+
+/// Calls `visit` with the cells of each 8-connected blob of `inside` cells, in scan order
+/// of their first cells.
+fn for_each_blob8(inside: &[bool], w: usize, h: usize, mut visit: impl FnMut(&[usize])) {
+    let mut seen = vec![false; w * h];
+    let (mut stack, mut blob) = (Vec::new(), Vec::new());
+    for start in 0..w * h {
+        if seen[start] || !inside[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        blob.clear();
+        while let Some(i) = stack.pop() {
+            blob.push(i);
+            for_each_neighbour8(i % w, i / w, w, h, |j| {
+                if inside[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            });
+        }
+        visit(&blob);
+    }
+}
+
+/// Per cell: whether it lies in an 8-connected blob of `inside` cells of at most
+/// `max_cells` cells with a cell where `anchored` holds.
+fn blobs_up_to(
+    inside: &[bool],
+    anchored: &[bool],
+    w: usize,
+    h: usize,
+    max_cells: usize,
+) -> Vec<bool> {
+    let mut out = vec![false; w * h];
+    for_each_blob8(inside, w, h, |blob| {
+        if blob.len() <= max_cells && blob.iter().any(|&i| anchored[i]) {
+            for &i in blob {
+                out[i] = true;
+            }
+        }
+    });
+    out
 }
 
 /// Whether a ROS occupancy value is free (below map_server's free threshold, 0.196).
@@ -644,13 +687,6 @@ mod tests {
             on_wall: &[],
         };
         let at = |x: f64, y: f64| frame.index_of(Point2::new(x, y)).expect("inside");
-        // The planar scanners saw the legs of the table and of the chair.
-        for (x, y) in [(1.03, -0.27), (1.57, -0.27), (1.03, 0.27), (1.57, 0.27)]
-            .into_iter()
-            .chain([(0.02, -1.48), (0.43, -1.48), (0.02, -1.07), (0.43, -1.07)])
-        {
-            base[at(x, y)] = 100;
-        }
         let g = hybrid_grid(frame, &base, &[stop], &[], &HybridConfig::default());
         assert!(
             g.rejected[at(-1.58, 0.12)] && g.cells[at(-1.58, 0.12)] == 0,
