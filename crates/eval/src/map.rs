@@ -1,7 +1,7 @@
 //! `hybridmap map` against a simulated run's truth: pose, rooms and doors (2D alone and
 //! hybrid), wall recall by length (2D alone and hybrid), table tops and planes.
 
-use crate::obstacles::{ObstacleScores, obstacle_scores};
+use crate::obstacles::{ObstacleScores, ObstacleTruth};
 use crate::plane_map::{Evaluation as PlanesEvaluation, StopTruth, evaluate as evaluate_planes};
 use crate::topology::{FoundDoor, FoundRoom, TopologyScores, score_topology};
 use crate::topology_truth::{found_topology, true_topology};
@@ -195,8 +195,10 @@ pub fn evaluate(truth: &RunTruth, result: &HybridRun) -> Result<MapEvaluation, E
         .map(|p| (world_from_map.transform_point(p.centroid), p.height_m))
         .collect();
     let tables = score_tables(&true_tables, &found_tables);
-    let obstacles_2d = obstacle_scores(world, &points_on, &world_from_map, &result.map_2d);
-    let obstacles = obstacle_scores(world, &points_on, &world_from_map, &result.map_hybrid);
+    // Both grids share the planar grid's frame: the truth is laid on it once.
+    let obstacle_truth = ObstacleTruth::new(world, &points_on, &world_from_map, &result.map_2d);
+    let obstacles_2d = obstacle_truth.score(&result.map_2d);
+    let obstacles = obstacle_truth.score(&result.map_hybrid);
 
     let planes = evaluate_planes(&result.merged_planes, planes_truth);
     let people = people_scores(result, &planes_truth.surfaces);

@@ -55,111 +55,152 @@ pub struct ChairScore {
     pub seat_marked: f64,
 }
 
-/// Scores the grid `map` (map frame; `world_from_map` places it in the world) against the
-/// truth `world`, `points_on` counting the sweeps' points on each surface (by id).
-pub fn obstacle_scores(
-    world: &WorldTruth,
-    points_on: &[usize],
-    world_from_map: &Pose2,
-    map: &OccupancyMap,
-) -> ObstacleScores {
-    let (w, h) = (map.width, map.height);
-    let map_from_world = world_from_map.inverse();
-    let truth = true_obstacles(world, &map_from_world, map);
-    let free: Vec<bool> = truth.map.cells.iter().map(|&c| c == 0).collect();
-    let d2 = squared_distance_transform(&free, w, h);
-    let clearance_cells = PHANTOM_CLEARANCE_M / map.resolution_m;
-    let rooms: Vec<Polygon2> = world
-        .rooms
-        .iter()
-        .map(|r| Polygon2::new(r.polygon.iter().map(|p| Point2::new(p[0], p[1])).collect()))
-        .collect();
-    let occupied = |c: usize, r: usize| map.cells[r * w + c] >= 65;
-    let world_center = |c: usize, r: usize| {
-        let (x, y) = map.cell_center(c, r);
-        world_from_map.transform_point(Point2::new(x, y))
-    };
-    let mut phantom = vec![false; w * h];
-    for r in 0..h {
-        for c in 0..w {
-            let i = r * w + c;
-            phantom[i] = occupied(c, r)
-                && d2[i].sqrt() > clearance_cells
-                && rooms.iter().any(|room| room.contains(&world_center(c, r)));
-        }
-    }
-    let phantom_cells = phantom.iter().filter(|&&p| p).count();
-    let cell_m2 = map.resolution_m * map.resolution_m;
-    let (labels, count) = label_components(&phantom, w, h, 1);
-    let mut patches = vec![(0usize, 0.0f64, 0.0f64); count];
-    for (i, &l) in labels.iter().enumerate() {
-        if l > 0 {
-            let p = world_center(i % w, i / w);
-            let patch = &mut patches[l as usize - 1];
-            *patch = (patch.0 + 1, patch.1 + p.x, patch.2 + p.y);
-        }
-    }
-    let mut phantoms: Vec<Phantom> = patches
-        .into_iter()
-        .map(|(n, x, y)| Phantom {
-            center: [x / n as f64, y / n as f64],
-            area_m2: n as f64 * cell_m2,
-        })
-        .collect();
-    phantoms.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
+/// What the obstacle scores compare a grid with, made once for the grids of one frame: the
+/// cells far from every true object, and the cells of each seen chair's seat.
+pub struct ObstacleTruth {
+    /// Per cell: more than [`PHANTOM_CLEARANCE_M`] from every true object in the band.
+    far: Vec<bool>,
+    /// The true rooms, world frame (a phantom lies on their floor).
+    rooms: Vec<Polygon2>,
+    /// The grids' frame and its place in the world.
+    frame: OccupancyMap,
+    world_from_map: Pose2,
+    /// Each seen chair: its furniture index, its points, its seat's cells.
+    seats: Vec<(usize, usize, Vec<usize>)>,
+}
 
-    let mut shares = Vec::new();
-    let (mut seat_cells, mut marked_cells) = (0usize, 0usize);
-    for chair in world.furniture.iter().filter(|f| f.kind == "chair") {
-        let seen: usize = chair
-            .surfaces
+impl ObstacleTruth {
+    /// The truth `world` on the grid of `frame` (its size, resolution and origin, map
+    /// frame; `world_from_map` places it in the world), `points_on` counting the sweeps'
+    /// points on each surface (by id).
+    pub fn new(
+        world: &WorldTruth,
+        points_on: &[usize],
+        world_from_map: &Pose2,
+        frame: &OccupancyMap,
+    ) -> Self {
+        let (w, h) = (frame.width, frame.height);
+        let map_from_world = world_from_map.inverse();
+        let truth = true_obstacles(world, &map_from_world, frame);
+        let free: Vec<bool> = truth.map.cells.iter().map(|&c| c == 0).collect();
+        let clearance_cells = PHANTOM_CLEARANCE_M / frame.resolution_m;
+        let far = squared_distance_transform(&free, w, h)
+            .into_iter()
+            .map(|d2| d2.sqrt() > clearance_cells)
+            .collect();
+        let rooms = world
+            .rooms
             .iter()
-            .map(|&s| points_on.get(s as usize).copied().unwrap_or(0))
-            .sum();
-        if seen < SEEN_CHAIR_POINTS {
-            continue;
-        }
-        // The seat: the chair's largest horizontal face.
-        let seat = chair
-            .surfaces
-            .iter()
-            .filter_map(|&s| world.surfaces.get(s as usize))
-            .filter(|s| s.plane.normal.z.abs() > 0.7 && s.polygon.len() >= 3)
-            .map(|s| Polygon2::new(s.polygon.iter().map(|p| Point2::new(p.x, p.y)).collect()))
-            .max_by(|a, b| a.area().total_cmp(&b.area()));
-        let Some(seat) = seat else { continue };
-        let (mut n, mut marked) = (0usize, 0usize);
-        let (cols, rows) = cell_box(map, &map_from_world, &seat);
-        for r in rows {
-            for c in cols.clone() {
-                if seat.contains(&world_center(c, r)) {
-                    n += 1;
-                    marked += usize::from(occupied(c, r));
-                }
+            .map(|r| Polygon2::new(r.polygon.iter().map(|p| Point2::new(p[0], p[1])).collect()))
+            .collect();
+        let frame = OccupancyMap {
+            cells: Vec::new(),
+            ..frame.clone()
+        };
+        let mut seats = Vec::new();
+        for chair in world.furniture.iter().filter(|f| f.kind == "chair") {
+            let seen: usize = chair
+                .surfaces
+                .iter()
+                .map(|&s| points_on.get(s as usize).copied().unwrap_or(0))
+                .sum();
+            if seen < SEEN_CHAIR_POINTS {
+                continue;
+            }
+            // The seat: the chair's largest horizontal face.
+            let seat = chair
+                .surfaces
+                .iter()
+                .filter_map(|&s| world.surfaces.get(s as usize))
+                .filter(|s| s.plane.normal.z.abs() > 0.7 && s.polygon.len() >= 3)
+                .map(|s| Polygon2::new(s.polygon.iter().map(|p| Point2::new(p.x, p.y)).collect()))
+                .max_by(|a, b| a.area().total_cmp(&b.area()));
+            let Some(seat) = seat else { continue };
+            let (cols, rows) = cell_box(&frame, &map_from_world, &seat);
+            let cells: Vec<usize> = rows
+                .flat_map(|r| cols.clone().map(move |c| (c, r)))
+                .filter(|&(c, r)| seat.contains(&world_center(&frame, world_from_map, c, r)))
+                .map(|(c, r)| r * w + c)
+                .collect();
+            if !cells.is_empty() {
+                seats.push((chair.index, seen, cells));
             }
         }
-        if n > 0 {
-            seat_cells += n;
-            marked_cells += marked;
-            shares.push(ChairScore {
-                furniture: chair.index,
-                points: seen,
-                seat_marked: marked as f64 / n as f64,
-            });
+        ObstacleTruth {
+            far,
+            rooms,
+            frame,
+            world_from_map: *world_from_map,
+            seats,
         }
     }
-    ObstacleScores {
-        phantom_m2: phantom_cells as f64 * cell_m2,
-        phantoms,
-        chairs_seen: shares.len(),
-        chair_seat_marked: if seat_cells > 0 {
-            marked_cells as f64 / seat_cells as f64
-        } else {
-            1.0
-        },
-        worst_chair_marked: shares.iter().map(|c| c.seat_marked).fold(1.0, f64::min),
-        chairs: shares,
+
+    /// Scores the grid `map`, of the frame this truth was made for.
+    pub fn score(&self, map: &OccupancyMap) -> ObstacleScores {
+        let (w, h) = (map.width, map.height);
+        let occupied = |i: usize| map.cells.get(i).is_some_and(|&v| v >= 65);
+        let center = |i: usize| world_center(&self.frame, &self.world_from_map, i % w, i / w);
+        let phantom: Vec<bool> = (0..w * h)
+            .map(|i| {
+                occupied(i)
+                    && self.far.get(i).copied().unwrap_or(false)
+                    && self.rooms.iter().any(|room| room.contains(&center(i)))
+            })
+            .collect();
+        let phantom_cells = phantom.iter().filter(|&&p| p).count();
+        let cell_m2 = map.resolution_m * map.resolution_m;
+        let (labels, count) = label_components(&phantom, w, h, 1);
+        let mut patches = vec![(0usize, 0.0f64, 0.0f64); count];
+        for (i, &l) in labels.iter().enumerate() {
+            if l > 0 {
+                let p = center(i);
+                let patch = &mut patches[l as usize - 1];
+                *patch = (patch.0 + 1, patch.1 + p.x, patch.2 + p.y);
+            }
+        }
+        let mut phantoms: Vec<Phantom> = patches
+            .into_iter()
+            .map(|(n, x, y)| Phantom {
+                center: [x / n as f64, y / n as f64],
+                area_m2: n as f64 * cell_m2,
+            })
+            .collect();
+        phantoms.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
+
+        let (mut seat_cells, mut marked_cells) = (0usize, 0usize);
+        let chairs: Vec<ChairScore> = self
+            .seats
+            .iter()
+            .map(|(furniture, points, cells)| {
+                let marked = cells.iter().filter(|&&i| occupied(i)).count();
+                seat_cells += cells.len();
+                marked_cells += marked;
+                ChairScore {
+                    furniture: *furniture,
+                    points: *points,
+                    seat_marked: marked as f64 / cells.len() as f64,
+                }
+            })
+            .collect();
+        ObstacleScores {
+            phantom_m2: phantom_cells as f64 * cell_m2,
+            phantoms,
+            chairs_seen: chairs.len(),
+            chair_seat_marked: if seat_cells > 0 {
+                marked_cells as f64 / seat_cells as f64
+            } else {
+                1.0
+            },
+            worst_chair_marked: chairs.iter().map(|c| c.seat_marked).fold(1.0, f64::min),
+            chairs,
+        }
     }
+}
+
+/// The world center of cell (`c`, `r`) of `frame`.
+fn world_center(frame: &OccupancyMap, world_from_map: &Pose2, c: usize, r: usize) -> Point2 {
+    let (x, y) = frame.cell_center(c, r);
+    world_from_map.transform_point(Point2::new(x, y))
 }
 
 /// The ranges of columns and rows of `map` that hold the world polygon `polygon`.

@@ -15,7 +15,7 @@ mod evidence;
 
 use crate::places::Footprint;
 use evidence::{StopEvidence, stop_evidence};
-use hybridmap_geometry::{Point2, Point3, Pose2, squared_distance_transform};
+use hybridmap_geometry::{Point2, Point3, Pose2, disc_closing, squared_distance_transform};
 use hybridmap_topology::components::label_components;
 use hybridmap_topology::free_space::{for_each_neighbour4, for_each_neighbour8};
 use rayon::prelude::*;
@@ -369,18 +369,13 @@ impl HybridGrid {
         if r < 1.0 {
             return;
         }
-        let r2 = r * r;
-        let not_occupied: Vec<bool> = self.cells.iter().map(|&c| c != OCCUPIED).collect();
-        let dilated: Vec<bool> = squared_distance_transform(&not_occupied, w, h)
-            .into_iter()
-            .map(|d2| d2 <= r2)
-            .collect();
+        let occupied: Vec<bool> = self.cells.iter().map(|&c| c == OCCUPIED).collect();
+        let closed = disc_closing(&occupied, w, h, r);
         // Distance to the nearest cell 3D evidence added.
         let not_added: Vec<bool> = self.added.iter().map(|&a| !a).collect();
         let near_added = squared_distance_transform(&not_added, w, h);
-        let closed = squared_distance_transform(&dilated, w, h);
         for i in 0..w * h {
-            if closed[i] > r2 && is_free(self.cells[i]) && near_added[i] <= 4.0 * r2 {
+            if closed[i] && is_free(self.cells[i]) && near_added[i] <= 4.0 * r * r {
                 self.occupy(i);
             }
         }

@@ -9,7 +9,7 @@
 //! with the floor between them free. Every cell the closing adds lies within `closing_m` of
 //! a cell the top's points fell in.
 
-use hybridmap_geometry::{Point2, Polygon2, convex_hull, squared_distance_transform};
+use hybridmap_geometry::{Point2, Polygon2, convex_hull, disc_closing};
 use hybridmap_planes::{PlaneLabel, PlaneMap};
 use hybridmap_topology::components::label_components;
 use hybridmap_topology::free_space::for_each_neighbour4;
@@ -197,7 +197,7 @@ fn pieces(points: &[Point2], config: &PlaceConfig) -> Vec<(Footprint, Vec<Point2
     for p in points {
         hit[index(p)] = true;
     }
-    let closed = fill_holes(&closing(&hit, w, h, r), w, h);
+    let closed = fill_holes(&disc_closing(&hit, w, h, r), w, h);
     // Pieces: 4-connected components of the closed raster.
     let (labels, count) = label_components(&closed, w, h, 1);
     let mut piece_points: Vec<Vec<Point2>> = vec![Vec::new(); count];
@@ -259,21 +259,6 @@ impl Footprint {
             cells,
         }
     }
-}
-
-/// The morphological closing of `set` by a disc of radius `r` cells: the cells within `r`
-/// of `set` (dilation), less those within `r` of what the dilation left out (erosion).
-fn closing(set: &[bool], w: usize, h: usize, r: f64) -> Vec<bool> {
-    let r2 = r * r;
-    let not_set: Vec<bool> = set.iter().map(|&s| !s).collect();
-    let dilated: Vec<bool> = squared_distance_transform(&not_set, w, h)
-        .into_iter()
-        .map(|d2| d2 <= r2)
-        .collect();
-    squared_distance_transform(&dilated, w, h)
-        .into_iter()
-        .map(|d2| d2 > r2)
-        .collect()
 }
 
 /// `set` with every hole it wholly encloses filled: cells outside it that no 4-connected

@@ -27,6 +27,23 @@ pub fn squared_distance_transform_capped(free: &[bool], w: usize, h: usize, cap:
     g
 }
 
+/// The morphological closing of the `set` cells of a `w` x `h` row-major grid by a disc of
+/// `radius` cells: the cells within `radius` of `set` (dilation), less those within
+/// `radius` of what the dilation left out (erosion). Gaps narrower than twice `radius` are
+/// filled, and every cell it adds lies within `radius` of a `set` cell.
+pub fn disc_closing(set: &[bool], w: usize, h: usize, radius: f64) -> Vec<bool> {
+    let r2 = radius * radius;
+    let not_set: Vec<bool> = set.iter().map(|&s| !s).collect();
+    let dilated: Vec<bool> = squared_distance_transform(&not_set, w, h)
+        .into_iter()
+        .map(|d2| d2 <= r2)
+        .collect();
+    squared_distance_transform(&dilated, w, h)
+        .into_iter()
+        .map(|d2| d2 > r2)
+        .collect()
+}
+
 /// The transform of [`squared_distance_transform`] into `out` (`w * h` values), each squared
 /// distance passed through `convert`.
 fn transform_into<T: Copy + Send>(

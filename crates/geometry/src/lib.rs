@@ -14,7 +14,9 @@ mod progress;
 mod segment;
 
 pub use angle::{angle_diff, normalize_angle};
-pub use distance_transform::{squared_distance_transform, squared_distance_transform_capped};
+pub use distance_transform::{
+    disc_closing, squared_distance_transform, squared_distance_transform_capped,
+};
 pub use nalgebra;
 pub use plane::Plane;
 pub use polygon::{Polygon2, convex_hull};
